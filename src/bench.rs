@@ -1,0 +1,125 @@
+//! `rhyloc bench`: how fast this machine runs rhyloc's parts.
+//!
+//! Simulator figures are taken on the scripted trot (feet making and breaking contact, as
+//! in training), not on a standing robot whose contacts rapier can recycle: standing is
+//! reported too, as `physics_step_us_stand`, and is cheaper.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::config::{SimConfig, TerrainKind};
+use crate::robot::RobotModel;
+use crate::scenario::{Gait, SAMPLE_PERIOD_S, gait_targets};
+use crate::sim::{Sim, Terrain, parallel};
+
+/// Repetitions whose median is reported.
+pub const REPEATS: usize = 15;
+/// Physics steps per timed repetition of the one-robot figure (1 s of simulated time).
+pub const STEPS_PER_REPEAT: usize = 2000;
+/// Robots in the throughput figures.
+pub const THROUGHPUT_ROBOTS: usize = 32;
+/// Simulated seconds per robot in one throughput repetition.
+pub const THROUGHPUT_SECONDS: f64 = 0.25;
+/// Repetitions of the throughput figures (median reported).
+pub const THROUGHPUT_REPEATS: usize = 15;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// Median wall time of one physics step (µs): one robot trotting on flat ground, one
+    /// thread, dt 0.5 ms.
+    pub physics_step_us: f64,
+    /// The same for a robot standing still.
+    pub physics_step_us_stand: f64,
+    /// Physics steps per second of `robots` trotting robots on one thread.
+    pub physics_steps_per_s_one_core: f64,
+    /// The same robots over all cores (one pinned worker per core).
+    pub physics_steps_per_s_all_cores: f64,
+    /// Median over alternating repetitions of all_cores / one_core.
+    pub parallel_speedup: f64,
+    pub threads: usize,
+    pub robots: usize,
+    pub solver_iterations: usize,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn new_sim(model: &RobotModel, cfg: &SimConfig) -> Sim {
+    Sim::new(model, cfg, Terrain::new(TerrainKind::Flat, &cfg.terrain, 0))
+}
+
+/// Median µs per physics step of one robot following `gait`, after 0.5 s of warm-up.
+pub fn physics_step_us(model: &RobotModel, cfg: &SimConfig, gait: Gait) -> f64 {
+    let mut sim = new_sim(model, cfg);
+    let per_sample = (SAMPLE_PERIOD_S / cfg.dt_s).round() as usize;
+    let run = |sim: &mut Sim, steps: usize| {
+        for _ in 0..steps / per_sample {
+            sim.set_q_target(&gait_targets(gait, sim.time_s(), &sim.state()));
+            sim.step_n(per_sample);
+        }
+    };
+    run(&mut sim, STEPS_PER_REPEAT / 2);
+    let times = (0..REPEATS)
+        .map(|_| {
+            let t = Instant::now();
+            run(&mut sim, STEPS_PER_REPEAT);
+            t.elapsed().as_secs_f64() * 1e6 / STEPS_PER_REPEAT as f64
+        })
+        .collect();
+    median(times)
+}
+
+/// Physics steps per second of `robots` trotting robots on one thread and on all cores,
+/// measured in alternation (1, all, 1, all, …) so that both see the same machine load;
+/// returns the medians and the median of the per-pair ratios.
+pub fn throughput(model: &RobotModel, cfg: &SimConfig, robots: usize) -> (f64, f64, f64) {
+    let pools = [parallel::pinned_pool(1), parallel::pinned_pool(0)];
+    let mut sims: Vec<Sim> = (0..robots).map(|_| new_sim(model, cfg)).collect();
+    let per_sample = (SAMPLE_PERIOD_S / cfg.dt_s).round() as usize;
+    let samples = (THROUGHPUT_SECONDS / SAMPLE_PERIOD_S).round() as usize;
+    // One policy step per fork-join, as a vectorised environment does: each world reads
+    // its state, sets its targets and runs its physics steps on its worker.
+    let run = |pool: &rayon::ThreadPool, sims: &mut [Sim], samples: usize| {
+        let t = Instant::now();
+        for _ in 0..samples {
+            pool.install(|| {
+                sims.par_iter_mut().for_each(|s| {
+                    s.set_q_target(&gait_targets(Gait::Trot, s.time_s(), &s.state()));
+                    s.step_n(per_sample);
+                })
+            });
+        }
+        (sims.len() * samples * per_sample) as f64 / t.elapsed().as_secs_f64()
+    };
+    run(&pools[1], &mut sims, samples / 4);
+    let (mut one, mut all, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..THROUGHPUT_REPEATS {
+        let a = run(&pools[0], &mut sims, samples);
+        let b = run(&pools[1], &mut sims, samples);
+        one.push(a);
+        all.push(b);
+        ratio.push(b / a);
+    }
+    (median(one), median(all), median(ratio))
+}
+
+/// All simulator figures.
+pub fn run(model: &RobotModel, cfg: &SimConfig) -> BenchReport {
+    let trot_us = physics_step_us(model, cfg, Gait::Trot);
+    let stand_us = physics_step_us(model, cfg, Gait::Stand);
+    let (one, all, speedup) = throughput(model, cfg, THROUGHPUT_ROBOTS);
+    BenchReport {
+        physics_step_us: trot_us,
+        physics_step_us_stand: stand_us,
+        physics_steps_per_s_one_core: one,
+        physics_steps_per_s_all_cores: all,
+        parallel_speedup: speedup,
+        threads: parallel::available_cores(),
+        robots: THROUGHPUT_ROBOTS,
+        solver_iterations: cfg.solver_iterations,
+    }
+}

@@ -1,0 +1,38 @@
+//! rhyloc: rhythmic quadruped locomotion (Sheng et al.) trained, evaluated and deployed
+//! from one binary. Data flows one way:
+//!
+//! ```text
+//! config ─► robot (URDF) ─► sim (rapier3d) ─► scenario / bench
+//! ```
+//!
+//! Module map (kept in sync with README.md):
+//! - [`config`]: configuration structs, SPEC.md defaults, range checks
+//! - [`robot`]: the robot model and its URDF loader
+//! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, readouts) and
+//!   parallel stepping of many worlds
+//! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
+//! - [`bench`]: `rhyloc bench`
+//! - [`error`]: the error type whose messages the CLI prints
+
+pub mod bench;
+pub mod config;
+pub mod error;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
+
+pub use error::Error;
+
+/// The bundled robot description, relative to the crate root.
+pub const DEFAULT_URDF: &str = "assets/mini_cheetah.urdf";
+
+/// Path of the bundled URDF: `assets/mini_cheetah.urdf` in the working directory if it
+/// exists, otherwise the copy in the source tree this binary was built from.
+pub fn default_urdf_path() -> std::path::PathBuf {
+    let local = std::path::PathBuf::from(DEFAULT_URDF);
+    if local.exists() {
+        local
+    } else {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_URDF)
+    }
+}

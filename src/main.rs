@@ -1,0 +1,161 @@
+//! The `rhyloc` command line: parse, call the library, print. Errors are one line on
+//! stderr and a non-zero exit.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::scenario::{Gait, Scenario};
+use rhyloc::{Error, bench, robot, scenario};
+
+#[derive(Parser)]
+#[command(
+    name = "rhyloc",
+    version,
+    about = "Rhythmic quadruped locomotion on a CPU"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate the robot on scripted joint targets (stand or trot), optionally pushed or dropped.
+    Sim {
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Ground: flat or hills (fractal Perlin heightfield)
+        #[arg(long, default_value = "flat")]
+        terrain: TerrainKind,
+        /// Joint targets: stand (hold q_ref) or trot (scripted sinusoidal trot)
+        #[arg(long, default_value = "stand")]
+        gait: Gait,
+        /// Simulated time (s)
+        #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+        seconds: f64,
+        /// Lateral push (N, +y world) at t = 1 s for 0.2 s; 0 = none
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        push_newtons: f64,
+        /// Start with the lowest foot this high above the ground (m)
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        drop_height: f64,
+        /// Seed (terrain)
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// rapier solver iterations per physics step (accuracy against speed)
+        #[arg(long, default_value_t = SimConfig::default().solver_iterations)]
+        solver_iterations: usize,
+        /// Print one JSON object instead of text
+        #[arg(long)]
+        json: bool,
+    },
+    /// Measure simulator speed on this machine.
+    Bench {
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// rapier solver iterations per physics step
+        #[arg(long, default_value_t = SimConfig::default().solver_iterations)]
+        solver_iterations: usize,
+        /// Print one JSON object instead of text
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The default simulator configuration with the command line's overrides, checked.
+fn sim_config(solver_iterations: usize) -> Result<SimConfig, Error> {
+    let cfg = SimConfig {
+        solver_iterations,
+        ..SimConfig::default()
+    };
+    cfg.validate("command line")?;
+    Ok(cfg)
+}
+
+fn load_robot(urdf: Option<PathBuf>) -> Result<robot::RobotModel, Error> {
+    robot::urdf::load(&urdf.unwrap_or_else(rhyloc::default_urdf_path))
+}
+
+fn print<T: serde::Serialize>(value: &T, json: bool) {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(value).expect("serialisable report")
+        );
+    } else {
+        let v = serde_json::to_value(value).expect("serialisable report");
+        for (k, v) in v.as_object().expect("report is an object") {
+            println!("{k:32} {v}");
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Sim {
+            urdf,
+            terrain,
+            gait,
+            seconds,
+            push_newtons,
+            drop_height,
+            seed,
+            solver_iterations,
+            json,
+        } => {
+            let sc = Scenario {
+                terrain,
+                gait,
+                seconds,
+                push_newtons,
+                drop_height_m: drop_height,
+                seed,
+            };
+            sc.validate()?;
+            let model = load_robot(urdf)?;
+            let report = scenario::run(&model, &sim_config(solver_iterations)?, &sc)?;
+            print(&report, json);
+        }
+        Command::Bench {
+            urdf,
+            solver_iterations,
+            json,
+        } => {
+            let cfg = sim_config(solver_iterations)?;
+            let model = load_robot(urdf)?;
+            let report = bench::run(&model, &cfg);
+            print(&report, json);
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help, --version
+            print!("{e}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // One line, like every other error; `--help` has the rest.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            eprintln!("rhyloc: {first} (see --help)");
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rhyloc: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,505 @@
+//! One robot in one rapier3d world (SPEC.md §3).
+//!
+//! Choices (figures in README, "Simulator"):
+//! - **Impulse joints, not multibody.** 13 rigid bodies linked by 12 revolute impulse
+//!   joints. An earlier prototype here measured rapier's multibody at 215–235 µs per step
+//!   against 43–47 µs for impulse joints (both at 4 solver iterations), most of it rebuilding
+//!   the dense 18-DoF mass matrix.
+//! - **1 solver iteration** (`SimConfig::solver_iterations`): callgrind counts 158 k / 232 k /
+//!   380 k instructions per step at 1 / 2 / 4 iterations, and one iteration stands, trots,
+//!   lands a drop and takes a push at 2 kHz (tests/sim.rs).
+//! - **Reflected rotor inertia** (`SimConfig::armature_kgm2`) on each moved body, and stiff
+//!   ground contacts (`SimConfig::contact_frequency_hz`): both needed because the shank
+//!   weighs 0.064 kg (see their docs).
+//! - **Joint limits enforced** by rapier (+11 % instructions per step).
+//! - **Explicit PD torques** computed by us each physics step (the paper's actuator model,
+//!   with speed and torque limits rapier's motors do not have), applied as equal and
+//!   opposite torques on the two bodies of each joint.
+//! - **Only trunk and feet collide, and only with the ground** (collision groups), no
+//!   self-collision: fewer pairs for the broad and narrow phase.
+//! - **No sleeping** (`can_sleep(false)`): a standing robot would otherwise fall asleep and
+//!   ignore its motors.
+//! - One robot per world, worlds stepped in parallel by [`parallel`]: no cross-talk, and the
+//!   same seed gives bit-identical results for any thread count.
+
+pub mod actuator;
+pub mod parallel;
+pub mod terrain;
+
+use rapier3d::prelude::*;
+
+use crate::config::SimConfig;
+use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
+pub use actuator::Actuator;
+pub use terrain::Terrain;
+
+/// World gravity (m/s²), z up.
+pub const GRAVITY_M_S2: f32 = 9.81;
+/// A foot (or the trunk) is "in contact" when a contact point of its pair with the ground
+/// is at most this far from touching (m). rapier also reports speculative contacts up to
+/// its prediction distance (2 cm), which are not touches.
+pub const CONTACT_DISTANCE_M: f32 = 0.001;
+
+const GROUP_GROUND: Group = Group::GROUP_1;
+const GROUP_ROBOT: Group = Group::GROUP_2;
+
+/// Everything the simulator can tell about the robot at one instant. World frame is z up;
+/// `_body` quantities are in the trunk frame (x forward, y left, z up).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotState {
+    pub time_s: f64,
+    pub base_pos_world_m: Vector,
+    pub base_rot_world: Rotation,
+    pub base_lin_vel_world: Vector,
+    pub base_lin_vel_body: Vector,
+    pub base_ang_vel_world: Vector,
+    pub base_ang_vel_body: Vector,
+    /// Unit gravity direction in the trunk (IMU) frame; (0, 0, −1) when level.
+    pub gravity_body: Vector,
+    /// Height of the trunk origin above the terrain directly below it (m).
+    pub base_height_m: f32,
+    pub q_rad: [f32; NUM_JOINTS],
+    pub qd_rad_s: [f32; NUM_JOINTS],
+    /// Torque applied in the last physics step (N·m).
+    pub tau_nm: [f32; NUM_JOINTS],
+    /// Foot sphere centres.
+    pub foot_pos_world_m: [Vector; NUM_LEGS],
+    pub foot_vel_world: [Vector; NUM_LEGS],
+    /// Lowest point of the foot sphere above the terrain below its centre (m).
+    pub foot_height_m: [f32; NUM_LEGS],
+    pub foot_contact: [bool; NUM_LEGS],
+    /// The trunk touches the ground (the termination condition).
+    pub trunk_contact: bool,
+}
+
+impl RobotState {
+    /// Angle between the trunk's z axis and the world's z axis (rad).
+    pub fn tilt_rad(&self) -> f32 {
+        (-self.gravity_body.z).clamp(-1.0, 1.0).acos()
+    }
+}
+
+/// The static description of joint `j` as the step loop needs it.
+#[derive(Clone, Copy, Debug)]
+struct JointInfo {
+    parent: RigidBodyHandle,
+    child: RigidBodyHandle,
+    /// Child frame relative to the parent frame at q = 0.
+    origin: Pose,
+    /// Rotation axis in the child frame (unit).
+    axis: Vector,
+}
+
+/// One robot, its ground and its actuators in a rapier world.
+pub struct Sim {
+    world: PhysicsWorld,
+    actuator: Actuator,
+    motor_strength: f32,
+    trunk: RigidBodyHandle,
+    joints: [JointInfo; NUM_JOINTS],
+    feet: [(ColliderHandle, Vector, f32); NUM_LEGS],
+    trunk_colliders: Vec<ColliderHandle>,
+    ground: ColliderHandle,
+    terrain: Terrain,
+    q_target: [f32; NUM_JOINTS],
+    q_lower: [f32; NUM_JOINTS],
+    q_upper: [f32; NUM_JOINTS],
+    tau: [f32; NUM_JOINTS],
+    push_force_world: Vector,
+    push_until_s: f64,
+    /// Physics steps since construction; time is steps × dt (no drift from summing).
+    steps: u64,
+    time_s: f64,
+    dt_s: f64,
+}
+
+fn v3(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+fn pose_of(o: &robot::Origin) -> Pose {
+    let q = robot::urdf::rotation(o);
+    let r = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize();
+    Pose::from_parts(v3(o.xyz_m), r)
+}
+
+/// Mass properties of `b`, plus `armature_kgm2` of inertia about the unit axis `axis`
+/// (body frame) for a body moved by a geared motor.
+fn mass_props(b: &robot::Body, axis: Vector, armature_kgm2: f32) -> MassProperties {
+    let i = &b.inertial.inertia;
+    let m = Matrix::from_cols(
+        Vector::new(i[0][0] as f32, i[1][0] as f32, i[2][0] as f32),
+        Vector::new(i[0][1] as f32, i[1][1] as f32, i[2][1] as f32),
+        Vector::new(i[0][2] as f32, i[1][2] as f32, i[2][2] as f32),
+    );
+    let arm = Matrix::from_cols(axis * axis.x, axis * axis.y, axis * axis.z) * armature_kgm2;
+    MassProperties::with_inertia_matrix(v3(b.inertial.com_m), b.inertial.mass_kg as f32, m + arm)
+}
+
+fn shape_of(s: &robot::Shape) -> SharedShape {
+    match *s {
+        robot::Shape::Box { half_extents_m: h } => {
+            SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32)
+        }
+        robot::Shape::Sphere { radius_m } => SharedShape::ball(radius_m as f32),
+        robot::Shape::Capsule { radius_m, length_m } => {
+            SharedShape::capsule_z((length_m / 2.0) as f32, radius_m as f32)
+        }
+        robot::Shape::Cylinder { radius_m, length_m } => {
+            // parry cylinders are along y; URDF cylinders along z. Round-edged, not needed:
+            // a capsule of the same length is the collision proxy we use.
+            SharedShape::capsule_z((length_m / 2.0) as f32, radius_m as f32)
+        }
+    }
+}
+
+impl Sim {
+    /// Builds the robot standing in pose `q_ref` with its feet on `terrain` near the origin.
+    pub fn new(model: &RobotModel, cfg: &SimConfig, terrain: Terrain) -> Sim {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
+        world.integration_parameters.dt = cfg.dt_s as f32;
+        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        let contact = SpringCoefficients::new(
+            cfg.contact_frequency_hz as f32,
+            cfg.contact_damping_ratio as f32,
+        );
+        world.integration_parameters.contact_softness = contact;
+        world.integration_parameters.static_contact_softness = contact;
+
+        let robot_groups = InteractionGroups::new(GROUP_ROBOT, GROUP_GROUND, Default::default());
+        let ground_groups = InteractionGroups::new(GROUP_GROUND, GROUP_ROBOT, Default::default());
+        let friction = cfg.friction as f32;
+
+        let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
+        let ground = world.colliders.insert_with_parent(
+            terrain
+                .collider()
+                .friction(friction)
+                .collision_groups(ground_groups),
+            ground_body,
+            &mut world.bodies,
+        );
+
+        let new_body = |world: &mut PhysicsWorld, b: &robot::Body, axis: Vector, arm: f64| {
+            world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .additional_mass_properties(mass_props(b, axis, arm as f32)),
+            )
+        };
+        let collider = |s: &robot::Collider| {
+            ColliderBuilder::new(shape_of(&s.shape))
+                .position(pose_of(&s.origin))
+                .density(0.0)
+                .friction(friction)
+                .collision_groups(robot_groups)
+        };
+
+        let trunk = new_body(&mut world, &model.trunk, Vector::X, 0.0);
+        let trunk_colliders = model
+            .trunk
+            .colliders
+            .iter()
+            .map(|c| {
+                world
+                    .colliders
+                    .insert_with_parent(collider(c), trunk, &mut world.bodies)
+            })
+            .collect();
+
+        let mut joints = Vec::with_capacity(NUM_JOINTS);
+        let mut feet = Vec::with_capacity(NUM_LEGS);
+        let mut q_lower = [0.0; NUM_JOINTS];
+        let mut q_upper = [0.0; NUM_JOINTS];
+        for (l, leg) in model.legs.iter().enumerate() {
+            let mut parent = trunk;
+            for k in 0..JOINTS_PER_LEG {
+                let (jm, bm) = (&leg.joints[k], &leg.bodies[k]);
+                let axis = v3(jm.axis).normalize();
+                let child = new_body(&mut world, bm, axis, cfg.armature_kgm2[k]);
+                let is_shank = k == JOINTS_PER_LEG - 1;
+                for c in &bm.colliders {
+                    let is_foot = is_shank
+                        && matches!(c.shape, robot::Shape::Sphere { .. })
+                        && c.origin.xyz_m == leg.foot.center_in_shank_m;
+                    if is_foot {
+                        let h = world.colliders.insert_with_parent(
+                            collider(c),
+                            child,
+                            &mut world.bodies,
+                        );
+                        feet.push((h, v3(leg.foot.center_in_shank_m), leg.foot.radius_m as f32));
+                    } else if cfg.leg_ground_collision {
+                        world
+                            .colliders
+                            .insert_with_parent(collider(c), child, &mut world.bodies);
+                    }
+                }
+                let origin = pose_of(&jm.origin);
+                // Joint frames whose x axis is the rotation axis, identical at q = 0, so
+                // rapier's joint angle is our q and the URDF limits apply as they are.
+                let x_to_axis = Rotation::from_rotation_arc(Vector::X, axis);
+                let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                    .local_frame1(origin * Pose::from_rotation(x_to_axis))
+                    .local_frame2(Pose::from_rotation(x_to_axis))
+                    .contacts_enabled(false);
+                if cfg.joint_limits {
+                    builder =
+                        builder.limits(JointAxis::AngX, [jm.lower_rad as f32, jm.upper_rad as f32]);
+                }
+                let data = builder.build();
+                world.impulse_joints.insert(parent, child, data, true);
+                let j = l * JOINTS_PER_LEG + k;
+                q_lower[j] = jm.lower_rad as f32;
+                q_upper[j] = jm.upper_rad as f32;
+                joints.push(JointInfo {
+                    parent,
+                    child,
+                    origin,
+                    axis,
+                });
+                parent = child;
+            }
+        }
+
+        let mut sim = Sim {
+            world,
+            actuator: Actuator {
+                kp: cfg.kp as f32,
+                kd: cfg.kd as f32,
+                torque_limit_nm: cfg.torque_limit_nm as f32,
+                speed_limit_rad_s: cfg.speed_limit_rad_s as f32,
+            },
+            motor_strength: 1.0,
+            trunk,
+            joints: joints.try_into().expect("12 joints"),
+            feet: feet.try_into().expect("4 feet"),
+            trunk_colliders,
+            ground,
+            terrain,
+            q_target: [0.0; NUM_JOINTS],
+            q_lower,
+            q_upper,
+            tau: [0.0; NUM_JOINTS],
+            push_force_world: Vector::ZERO,
+            push_until_s: 0.0,
+            steps: 0,
+            time_s: 0.0,
+            dt_s: cfg.dt_s,
+        };
+        let q = robot::q_ref().map(|v| v as f32);
+        sim.reset(Vector::ZERO, 0.0, &q, 0.0);
+        sim
+    }
+
+    /// Places the robot at horizontal position `xy` (z ignored), heading `yaw_rad`, joints at
+    /// `q`, at rest, with its lowest foot `clearance_m` above the terrain; targets ← `q`.
+    pub fn reset(&mut self, xy: Vector, yaw_rad: f32, q: &[f32; NUM_JOINTS], clearance_m: f32) {
+        let rot = Rotation::from_rotation_z(yaw_rad);
+        let mut base = Pose::from_parts(Vector::new(xy.x, xy.y, 0.0), rot);
+        // Feet relative to the base at z = 0, then lift so the lowest one clears the ground.
+        let poses = self.forward_kinematics(&base, q);
+        let mut lift = f32::MIN;
+        for (l, &(_, center, radius)) in self.feet.iter().enumerate() {
+            let p = poses[l * JOINTS_PER_LEG + JOINTS_PER_LEG - 1].transform_point(center);
+            lift = lift.max(self.terrain.height_at(p.x, p.y) - (p.z - radius));
+        }
+        base.translation.z = lift + clearance_m;
+        let poses = self.forward_kinematics(&base, q);
+        let bodies = &mut self.world.bodies;
+        let mut place = |h: RigidBodyHandle, p: Pose| {
+            let b = &mut bodies[h];
+            b.set_position(p, true);
+            b.set_linvel(Vector::ZERO, true);
+            b.set_angvel(Vector::ZERO, true);
+            b.reset_forces(true);
+            b.reset_torques(true);
+        };
+        place(self.trunk, base);
+        for (j, p) in poses.iter().enumerate() {
+            place(self.joints[j].child, *p);
+        }
+        self.q_target = *q;
+        self.tau = [0.0; NUM_JOINTS];
+        self.push_until_s = 0.0;
+        self.push_force_world = Vector::ZERO;
+        // Refresh contacts for the new placement without advancing time.
+        let dt = self.world.integration_parameters.dt;
+        self.world.integration_parameters.dt = 0.0;
+        self.world.step();
+        self.world.integration_parameters.dt = dt;
+    }
+
+    /// World poses of the 12 leg bodies for base pose `base` and joint angles `q`.
+    fn forward_kinematics(&self, base: &Pose, q: &[f32; NUM_JOINTS]) -> [Pose; NUM_JOINTS] {
+        let mut out = [Pose::IDENTITY; NUM_JOINTS];
+        for l in 0..NUM_LEGS {
+            let mut pose = *base;
+            for k in 0..JOINTS_PER_LEG {
+                let j = l * JOINTS_PER_LEG + k;
+                let ji = &self.joints[j];
+                pose = pose
+                    * ji.origin
+                    * Pose::from_rotation(Rotation::from_axis_angle(ji.axis, q[j]));
+                out[j] = pose;
+            }
+        }
+        out
+    }
+
+    /// Sets the PD targets q̂ (rad), clamped to the joint limits.
+    pub fn set_q_target(&mut self, q_target: &[f32; NUM_JOINTS]) {
+        let limits = self.q_lower.iter().zip(&self.q_upper);
+        for ((t, q), (lo, hi)) in self.q_target.iter_mut().zip(q_target).zip(limits) {
+            *t = q.clamp(*lo, *hi);
+        }
+    }
+
+    pub fn q_target(&self) -> &[f32; NUM_JOINTS] {
+        &self.q_target
+    }
+
+    /// Joint limits (rad) from the URDF.
+    pub fn joint_limits(&self) -> (&[f32; NUM_JOINTS], &[f32; NUM_JOINTS]) {
+        (&self.q_lower, &self.q_upper)
+    }
+
+    /// Motor-strength scale (1 = nominal).
+    pub fn set_motor_strength(&mut self, s: f32) {
+        self.motor_strength = s;
+    }
+
+    /// Ground friction coefficient (feet and trunk against the terrain).
+    pub fn set_friction(&mut self, mu: f32) {
+        self.world.colliders[self.ground].set_friction(mu);
+        for &(h, _, _) in &self.feet {
+            self.world.colliders[h].set_friction(mu);
+        }
+        for &h in &self.trunk_colliders {
+            self.world.colliders[h].set_friction(mu);
+        }
+    }
+
+    /// Applies `force_world` (N) at the trunk's centre of mass for `duration_s` from now.
+    pub fn push(&mut self, force_world: Vector, duration_s: f64) {
+        self.push_force_world = force_world;
+        self.push_until_s = self.time_s + duration_s;
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Physics time step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
+    }
+
+    /// Joint angle and rate of joint `j` from the two bodies' poses and velocities.
+    #[inline]
+    fn joint_q_qd(&self, j: usize) -> (f32, f32, Vector) {
+        let ji = &self.joints[j];
+        let (p, c) = (&self.world.bodies[ji.parent], &self.world.bodies[ji.child]);
+        // Child rotation relative to its q = 0 pose: a rotation about `axis` by q.
+        let rel = (*p.rotation() * ji.origin.rotation).inverse() * *c.rotation();
+        let s = Vector::new(rel.x, rel.y, rel.z).dot(ji.axis);
+        let mut q = 2.0 * s.atan2(rel.w);
+        if q > std::f32::consts::PI {
+            q -= std::f32::consts::TAU;
+        } else if q < -std::f32::consts::PI {
+            q += std::f32::consts::TAU;
+        }
+        let axis_world = *c.rotation() * ji.axis;
+        let qd = axis_world.dot(c.angvel() - p.angvel());
+        (q, qd, axis_world)
+    }
+
+    /// Advances one physics step: PD torques from the current state, push, rapier step.
+    pub fn step(&mut self) {
+        let mut axes = [Vector::ZERO; NUM_JOINTS];
+        for (j, axis) in axes.iter_mut().enumerate() {
+            let (q, qd, a) = self.joint_q_qd(j);
+            self.tau[j] = self
+                .actuator
+                .torque(self.q_target[j], q, qd, self.motor_strength);
+            *axis = a;
+        }
+        let bodies = &mut self.world.bodies;
+        bodies[self.trunk].reset_torques(false);
+        for ji in &self.joints {
+            bodies[ji.child].reset_torques(false);
+        }
+        for (j, ji) in self.joints.iter().enumerate() {
+            let t = axes[j] * self.tau[j];
+            bodies[ji.child].add_torque(t, false);
+            bodies[ji.parent].add_torque(-t, false);
+        }
+        let trunk = &mut bodies[self.trunk];
+        trunk.reset_forces(false);
+        if self.time_s < self.push_until_s {
+            trunk.add_force(self.push_force_world, false);
+        }
+        self.world.step();
+        self.steps += 1;
+        self.time_s = self.steps as f64 * self.dt_s;
+    }
+
+    /// Runs `n` physics steps.
+    pub fn step_n(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    fn touching(&self, collider: ColliderHandle) -> bool {
+        self.world
+            .narrow_phase
+            .contact_pair(collider, self.ground)
+            .is_some_and(|pair| {
+                pair.manifolds()
+                    .iter()
+                    .any(|m| m.points.iter().any(|p| p.dist <= CONTACT_DISTANCE_M))
+            })
+    }
+
+    /// Reads out the full robot state.
+    pub fn state(&self) -> RobotState {
+        let b = &self.world.bodies[self.trunk];
+        let rot = *b.rotation();
+        let inv = rot.inverse();
+        let pos = b.translation();
+        let mut s = RobotState {
+            time_s: self.time_s,
+            base_pos_world_m: pos,
+            base_rot_world: rot,
+            base_lin_vel_world: b.linvel(),
+            base_lin_vel_body: inv * b.linvel(),
+            base_ang_vel_world: b.angvel(),
+            base_ang_vel_body: inv * b.angvel(),
+            gravity_body: inv * Vector::new(0.0, 0.0, -1.0),
+            base_height_m: pos.z - self.terrain.height_at(pos.x, pos.y),
+            tau_nm: self.tau,
+            trunk_contact: self.trunk_colliders.iter().any(|&c| self.touching(c)),
+            ..Default::default()
+        };
+        for j in 0..NUM_JOINTS {
+            let (q, qd, _) = self.joint_q_qd(j);
+            s.q_rad[j] = q;
+            s.qd_rad_s[j] = qd;
+        }
+        for (l, &(h, center, radius)) in self.feet.iter().enumerate() {
+            let shank = &self.world.bodies[self.joints[l * JOINTS_PER_LEG + 2].child];
+            let p = shank.position().transform_point(center);
+            s.foot_pos_world_m[l] = p;
+            s.foot_vel_world[l] = shank.velocity_at_point(p);
+            s.foot_height_m[l] = p.z - radius - self.terrain.height_at(p.x, p.y);
+            s.foot_contact[l] = self.touching(h);
+        }
+        s
+    }
+}

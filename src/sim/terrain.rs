@@ -1,0 +1,178 @@
+//! Ground shapes and the height of the ground under a point.
+//!
+//! World frame: z up. Flat ground is the plane z = 0 (a rapier half-space). Hills are a
+//! rapier heightfield of fractal Perlin noise (mapping in [`TerrainConfig`]); one grid is
+//! generated per seed and shared (`Arc`) by every world that uses it, so a thousand
+//! environments cost one heightfield of memory.
+
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::parry::utils::Array2;
+use rapier3d::prelude::*;
+
+use crate::config::{TerrainConfig, TerrainKind};
+
+/// The ground of one world.
+#[derive(Clone, Debug)]
+pub enum Terrain {
+    Flat,
+    Hills(Arc<HeightGrid>),
+}
+
+impl Terrain {
+    /// Builds the terrain of `kind`; hills are generated from `seed`.
+    pub fn new(kind: TerrainKind, cfg: &TerrainConfig, seed: u64) -> Self {
+        match kind {
+            TerrainKind::Flat => Terrain::Flat,
+            TerrainKind::Hills => Terrain::Hills(Arc::new(HeightGrid::hills(cfg, seed))),
+        }
+    }
+
+    pub fn kind(&self) -> TerrainKind {
+        match self {
+            Terrain::Flat => TerrainKind::Flat,
+            Terrain::Hills(_) => TerrainKind::Hills,
+        }
+    }
+
+    /// Height of the ground surface (m) below the world point (x, y).
+    pub fn height_at(&self, x_m: f32, y_m: f32) -> f32 {
+        match self {
+            Terrain::Flat => 0.0,
+            Terrain::Hills(g) => g.height_at(x_m, y_m),
+        }
+    }
+
+    /// The rapier collider of this ground.
+    pub fn collider(&self) -> ColliderBuilder {
+        match self {
+            Terrain::Flat => {
+                ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+            }
+            Terrain::Hills(g) => ColliderBuilder::new(g.shape.clone())
+                // parry's heightfield is y-up; rotate +90° about x: local y → world z,
+                // local z → world −y.
+                .rotation(Vector::X * std::f32::consts::FRAC_PI_2),
+        }
+    }
+}
+
+/// A square height grid centred on the origin, and its parry heightfield.
+#[derive(Debug)]
+pub struct HeightGrid {
+    /// Vertices per side.
+    n: usize,
+    cell_m: f32,
+    half_size_m: f32,
+    /// Heights (m) in parry's layout: index i + j·n, i along local z (= −world y),
+    /// j along x.
+    heights: Vec<f32>,
+    shape: SharedShape,
+}
+
+impl HeightGrid {
+    /// Fractal Perlin hills, see [`TerrainConfig`] for the formula.
+    pub fn hills(cfg: &TerrainConfig, seed: u64) -> Self {
+        let cells = (cfg.size_m / cfg.cell_m).round() as usize;
+        let n = cells + 1;
+        let cell_m = (cfg.size_m / cells as f64) as f32;
+        let half = (cfg.size_m / 2.0) as f32;
+        let noise = Perlin::new(seed);
+        let norm: f64 = (0..cfg.octaves).map(|o| cfg.roughness.powi(o as i32)).sum();
+        let mut heights = vec![0.0f32; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                let x = (-half + cell_m * j as f32) as f64;
+                let y = -(-half + cell_m * i as f32) as f64;
+                let mut h = 0.0;
+                for o in 0..cfg.octaves {
+                    let f = cfg.frequency_per_m * cfg.lacunarity.powi(o as i32);
+                    h += cfg.roughness.powi(o as i32) * noise.at(f * x, f * y);
+                }
+                heights[i + j * n] = (cfg.amplitude_m * h / norm) as f32;
+            }
+        }
+        let arr = Array2::new(n, n, heights.clone());
+        let shape = SharedShape::heightfield(arr, Vector::new(2.0 * half, 1.0, 2.0 * half));
+        HeightGrid {
+            n,
+            cell_m,
+            half_size_m: half,
+            heights,
+            shape,
+        }
+    }
+
+    /// The surface height below (x, y), interpolated on the same two triangles per cell
+    /// that parry collides with (split along the p10–p01 diagonal). Outside the grid the
+    /// nearest edge is used.
+    pub fn height_at(&self, x_m: f32, y_m: f32) -> f32 {
+        let cells = (self.n - 1) as f32;
+        let u = ((x_m + self.half_size_m) / self.cell_m).clamp(0.0, cells);
+        let v = ((-y_m + self.half_size_m) / self.cell_m).clamp(0.0, cells);
+        let j = (u.floor() as usize).min(self.n - 2);
+        let i = (v.floor() as usize).min(self.n - 2);
+        let (fx, fz) = (u - j as f32, v - i as f32);
+        let h = |i: usize, j: usize| self.heights[i + j * self.n];
+        let (h00, h10, h01, h11) = (h(i, j), h(i + 1, j), h(i, j + 1), h(i + 1, j + 1));
+        if fx + fz <= 1.0 {
+            h00 + fz * (h10 - h00) + fx * (h01 - h00)
+        } else {
+            h11 + (1.0 - fz) * (h01 - h11) + (1.0 - fx) * (h10 - h11)
+        }
+    }
+
+    /// Largest |height| on the grid (m).
+    pub fn max_abs_height_m(&self) -> f32 {
+        self.heights.iter().fold(0.0, |m, h| m.max(h.abs()))
+    }
+
+    /// Half the side of the grid (m).
+    pub fn half_size_m(&self) -> f32 {
+        self.half_size_m
+    }
+}
+
+/// Ken Perlin's improved gradient noise in 2D with the four diagonal gradients, so the
+/// value lies in [−1, 1]; the permutation comes from the seed.
+struct Perlin {
+    perm: [u8; 512],
+}
+
+impl Perlin {
+    fn new(seed: u64) -> Self {
+        let mut p: Vec<u8> = (0..=255).collect();
+        p.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+        let mut perm = [0u8; 512];
+        for (k, v) in perm.iter_mut().enumerate() {
+            *v = p[k & 255];
+        }
+        Perlin { perm }
+    }
+
+    fn at(&self, x: f64, y: f64) -> f64 {
+        let (xf, yf) = (x.floor(), y.floor());
+        let (xi, yi) = ((xf as i64 & 255) as usize, (yf as i64 & 255) as usize);
+        let (dx, dy) = (x - xf, y - yf);
+        let fade = |t: f64| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+        let (u, v) = (fade(dx), fade(dy));
+        let p = &self.perm;
+        let grad = |h: u8, x: f64, y: f64| {
+            let gx = if h & 1 == 0 { x } else { -x };
+            let gy = if h & 2 == 0 { y } else { -y };
+            gx + gy
+        };
+        let aa = p[p[xi] as usize + yi];
+        let ab = p[p[xi] as usize + yi + 1];
+        let ba = p[p[xi + 1] as usize + yi];
+        let bb = p[p[xi + 1] as usize + yi + 1];
+        let lerp = |a: f64, b: f64, t: f64| a + t * (b - a);
+        let x1 = lerp(grad(aa, dx, dy), grad(ba, dx - 1.0, dy), u);
+        let x2 = lerp(grad(ab, dx, dy - 1.0), grad(bb, dx - 1.0, dy - 1.0), u);
+        // With gradients (±1, ±1) 2D Perlin noise peaks at exactly ±1; clamp rounding.
+        lerp(x1, x2, v).clamp(-1.0, 1.0)
+    }
+}

@@ -1,0 +1,97 @@
+//! The `rhyloc` binary: output formats and one-line errors with a non-zero exit.
+
+use std::process::Command;
+
+fn rhyloc(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("runs rhyloc")
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = rhyloc(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{args:?}: {err}");
+}
+
+#[test]
+fn sim_json_has_every_field() {
+    let out = rhyloc(&["sim", "--seconds", "0.5", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for key in [
+        "fell",
+        "base_height_final_m",
+        "base_height_min_m",
+        "max_tilt_rad",
+        "sim_seconds",
+        "physics_steps_per_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["fell"], false);
+    assert!((v["sim_seconds"].as_f64().unwrap() - 0.5).abs() < 1e-3);
+}
+
+#[test]
+fn sim_text_output_is_readable() {
+    let out = rhyloc(&["sim", "--gait", "trot", "--seconds", "0.2"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("fell") && l.ends_with("false")),
+        "{text}"
+    );
+}
+
+#[test]
+fn negative_seconds_is_refused() {
+    fails_with(
+        &["sim", "--seconds", "-1"],
+        "--seconds: must be in (0, 3600], got -1",
+    );
+}
+
+#[test]
+fn a_negative_drop_is_refused() {
+    fails_with(&["sim", "--drop-height", "-0.1"], "--drop-height");
+}
+
+#[test]
+fn a_missing_urdf_is_named() {
+    fails_with(
+        &["sim", "--urdf", "no/such.urdf"],
+        "no/such.urdf: cannot read URDF",
+    );
+}
+
+#[test]
+fn a_urdf_missing_a_leg_joint_is_named() {
+    let text = include_str!("../assets/mini_cheetah.urdf").replace(
+        r#"<joint name="RR_hip_joint" type="revolute">"#,
+        r#"<joint name="RR_hip_joint" type="fixed">"#,
+    );
+    let path = std::env::temp_dir().join(format!("rhyloc-cli-{}.urdf", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    fails_with(
+        &["sim", "--urdf", path.to_str().unwrap()],
+        "leg starting at joint 'RR_abad_joint': the chain ends at link 'RR_shank' after 2 \
+         revolute joint(s) (0 movable joints below it; fixed joints merged on the way: \
+         [\"RR_hip_joint\", \"RR_foot_fixed\"]); expected 3",
+    );
+    std::fs::remove_file(path).ok();
+}
+
+#[test]
+fn an_unknown_terrain_is_refused() {
+    fails_with(&["sim", "--terrain", "moon"], "unknown terrain 'moon'");
+}
