@@ -9,7 +9,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::config::{SimConfig, TerrainKind};
+use rand::{Rng, SeedableRng};
+
+use crate::config::{Config, SimConfig, TerrainKind};
+use crate::env::vec_env::VecEnv;
 use crate::robot::RobotModel;
 use crate::scenario::{Gait, SAMPLE_PERIOD_S, gait_targets};
 use crate::sim::{Sim, Terrain, parallel};
@@ -41,6 +44,46 @@ pub struct BenchReport {
     pub threads: usize,
     pub robots: usize,
     pub solver_iterations: usize,
+    /// Policy steps per second over all cores: `rhy_inc` with the paper's full configuration
+    /// (Table I randomisation, noise, latency, pushes, half on hills), uniform random
+    /// actions, auto-reset, `env_count` environments.
+    pub env_steps_per_s: f64,
+    /// Share of the environments' time spent outside the physics (observation, noise,
+    /// reward, rhythm, action, pushes, resets).
+    pub env_non_physics_fraction: f64,
+    pub env_count: usize,
+}
+
+/// Environments in the `env_steps_per_s` figure.
+pub const ENV_COUNT: usize = 256;
+/// Policy steps per timed repetition of the environment figure, and repetitions.
+pub const ENV_STEPS_PER_REPEAT: usize = 50;
+pub const ENV_REPEATS: usize = 5;
+
+/// Environment throughput and the non-physics share of its time (medians over repeats).
+pub fn env_steps(model: &RobotModel, cfg: &Config) -> (f64, f64) {
+    let mut env = VecEnv::new(cfg, model);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let mut actions = vec![0.0f32; env.num_envs() * env.act_dim()];
+    let mut run = |env: &mut VecEnv, steps: usize| {
+        env.take_timing();
+        let t = Instant::now();
+        for _ in 0..steps {
+            actions
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0..=1.0));
+            env.step(&actions);
+        }
+        let rate = (steps * env.num_envs()) as f64 / t.elapsed().as_secs_f64();
+        let timing = env.take_timing();
+        let non_physics = 1.0 - timing.physics_ns as f64 / timing.total_ns.max(1) as f64;
+        (rate, non_physics)
+    };
+    run(&mut env, ENV_STEPS_PER_REPEAT / 5);
+    let (rates, shares): (Vec<f64>, Vec<f64>) = (0..ENV_REPEATS)
+        .map(|_| run(&mut env, ENV_STEPS_PER_REPEAT))
+        .unzip();
+    (median(rates), median(shares))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -107,11 +150,20 @@ pub fn throughput(model: &RobotModel, cfg: &SimConfig, robots: usize) -> (f64, f
     (median(one), median(all), median(ratio))
 }
 
-/// All simulator figures.
-pub fn run(model: &RobotModel, cfg: &SimConfig) -> BenchReport {
+/// All figures; `cfg.sim` is used for the simulator figures too.
+pub fn run(model: &RobotModel, full: &Config) -> BenchReport {
+    let cfg = &full.sim;
     let trot_us = physics_step_us(model, cfg, Gait::Trot);
     let stand_us = physics_step_us(model, cfg, Gait::Stand);
     let (one, all, speedup) = throughput(model, cfg, THROUGHPUT_ROBOTS);
+    let env_cfg = Config {
+        env: crate::config::EnvConfig {
+            num_envs: ENV_COUNT,
+            ..full.env.clone()
+        },
+        ..full.clone()
+    };
+    let (env_rate, non_physics) = env_steps(model, &env_cfg);
     BenchReport {
         physics_step_us: trot_us,
         physics_step_us_stand: stand_us,
@@ -121,5 +173,8 @@ pub fn run(model: &RobotModel, cfg: &SimConfig) -> BenchReport {
         threads: parallel::available_cores(),
         robots: THROUGHPUT_ROBOTS,
         solver_iterations: cfg.solver_iterations,
+        env_steps_per_s: env_rate,
+        env_non_physics_fraction: non_physics,
+        env_count: ENV_COUNT,
     }
 }

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::action::ActionMode;
 use crate::error::Error;
 
 /// Physics and actuators (SPEC.md §2–3).
@@ -43,6 +44,8 @@ pub struct SimConfig {
     pub leg_ground_collision: bool,
     /// Ground friction coefficient (feet and trunk against the terrain).
     pub friction: f64,
+    /// Sensor history kept for latency (s); must cover the largest latency used.
+    pub sensor_history_s: f64,
     pub terrain: TerrainConfig,
 }
 
@@ -61,6 +64,7 @@ impl Default for SimConfig {
             joint_limits: true,
             leg_ground_collision: false,
             friction: 1.0,
+            sensor_history_s: 0.04,
             terrain: TerrainConfig::default(),
         }
     }
@@ -113,10 +117,10 @@ impl Default for TerrainConfig {
             roughness: 0.3,
             frequency_per_m: 0.1,
             amplitude_m: 0.05,
-            octaves: 6,
+            octaves: 4,
             lacunarity: 2.0,
-            size_m: 40.0,
-            cell_m: 0.1,
+            size_m: 60.0,
+            cell_m: 0.25,
         }
     }
 }
@@ -178,6 +182,13 @@ impl SimConfig {
             check_range(file, &format!("sim.armature_kgm2[{k}]"), *a, 0.0, 1.0)?;
         }
         check_range(file, "sim.friction", self.friction, 0.0, 5.0)?;
+        check_range(
+            file,
+            "sim.sensor_history_s",
+            self.sensor_history_s,
+            0.0,
+            1.0,
+        )?;
         self.terrain.validate(file)
     }
 }
@@ -208,6 +219,425 @@ impl TerrainConfig {
     }
 }
 
+/// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[sim]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub env: EnvConfig,
+    pub reward: RewardConfig,
+    pub curriculum: CurriculumConfig,
+    pub sim: SimConfig,
+}
+
+/// The MDP around the simulator (SPEC.md §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    pub mode: ActionMode,
+    pub num_envs: usize,
+    pub seed: u64,
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    pub episode_s: f64,
+    /// Policy period T (s); a whole number of physics steps.
+    pub policy_dt_s: f64,
+    /// Largest RG frequency (Hz).
+    pub f_max_hz: f64,
+    /// s in the position modes (rad).
+    pub pos_scale_rad: f64,
+    /// Share of environments on the hills (the rest on flat ground).
+    pub hills_fraction: f64,
+    /// Environments on hills start uniformly within ±this of the terrain centre (m).
+    pub hills_start_spread_m: f64,
+    pub command: CommandConfig,
+    pub push: PushConfig,
+    pub randomization: RandomizationConfig,
+    pub noise: NoiseConfig,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            mode: ActionMode::RhyInc,
+            num_envs: 1024,
+            seed: 0,
+            threads: 0,
+            episode_s: 10.0,
+            policy_dt_s: 0.01,
+            f_max_hz: 4.0,
+            pos_scale_rad: 0.5,
+            hills_fraction: 0.5,
+            hills_start_spread_m: 5.0,
+            command: CommandConfig::default(),
+            push: PushConfig::default(),
+            randomization: RandomizationConfig::default(),
+            noise: NoiseConfig::default(),
+        }
+    }
+}
+
+/// Command ranges, sampled uniformly per episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommandConfig {
+    /// v̂x (m/s, body frame).
+    pub vx: [f64; 2],
+    /// v̂y (m/s).
+    pub vy: [f64; 2],
+    /// ω̂z (rad/s).
+    pub wz: [f64; 2],
+}
+
+impl Default for CommandConfig {
+    fn default() -> Self {
+        CommandConfig {
+            vx: [0.3, 2.0],
+            vy: [-1.0, 1.0],
+            wz: [-1.0, 1.0],
+        }
+    }
+}
+
+/// External pushes (SPEC.md §3): every `interval_s`, a lateral force of U(force_n) with a
+/// random sign for `duration_s` on the trunk.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PushConfig {
+    pub enabled: bool,
+    pub interval_s: f64,
+    pub duration_s: f64,
+    pub force_n: [f64; 2],
+}
+
+impl Default for PushConfig {
+    fn default() -> Self {
+        PushConfig {
+            enabled: true,
+            interval_s: 3.0,
+            duration_s: 0.2,
+            force_n: [20.0, 50.0],
+        }
+    }
+}
+
+/// Table I domain randomisation, sampled uniformly at each reset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomizationConfig {
+    pub enabled: bool,
+    /// Per-link mass scale.
+    pub mass_scale: [f64; 2],
+    /// Per-link inertia scale.
+    pub inertia_scale: [f64; 2],
+    /// Observation latency (ms).
+    pub latency_ms: [f64; 2],
+    /// Per-motor strength scale.
+    pub motor_strength: [f64; 2],
+    /// Ground friction coefficient.
+    pub friction: [f64; 2],
+}
+
+impl Default for RandomizationConfig {
+    fn default() -> Self {
+        RandomizationConfig {
+            enabled: true,
+            mass_scale: [0.8, 1.2],
+            inertia_scale: [0.5, 1.5],
+            latency_ms: [16.0, 28.0],
+            motor_strength: [0.8, 1.2],
+            friction: [0.2, 1.0],
+        }
+    }
+}
+
+/// Uniform observation noise ±value (Table I as SPEC.md §4 gives it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseConfig {
+    pub enabled: bool,
+    /// Base linear velocity (m/s).
+    pub lin_vel: f64,
+    /// Base angular velocity (rad/s).
+    pub ang_vel: f64,
+    /// Gravity direction components (≈ rad).
+    pub gravity: f64,
+    /// Joint positions (rad).
+    pub q: f64,
+    /// Joint velocities (rad/s).
+    pub qd: f64,
+}
+
+impl Default for NoiseConfig {
+    fn default() -> Self {
+        NoiseConfig {
+            enabled: true,
+            lin_vel: 0.08,
+            ang_vel: 0.3,
+            gravity: 0.08,
+            q: 0.01,
+            qd: 1.2,
+        }
+    }
+}
+
+/// The 15 reward terms' weights (paper Sec. III-E) and the per-mode coefficients c1..c4.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// c1..c4 (SPEC.md §4: pos 0.6, 1.2, 1.2, 7.5; inc 0.7, 1, 1, 1; rhy_pos 0.8, 1.2, 1.2,
+    /// 7.5; rhy_inc 1, 1, 1, 1).
+    pub c: [f64; 4],
+    /// Lower clamp of |v̂x|, |v̂y|, |ω̂z| in c_x, c_y, c_w.
+    pub command_coef_min: f64,
+    /// h_f threshold of terms 7 and 8 (m).
+    pub foot_height_threshold_m: f64,
+    pub weights: RewardWeights,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        RewardConfig {
+            c: [1.0; 4],
+            command_coef_min: 0.2,
+            foot_height_threshold_m: 0.01,
+            weights: RewardWeights::default(),
+        }
+    }
+}
+
+/// One weight per term, in the paper's order (signs included).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardWeights {
+    pub forward_velocity: f64,
+    pub lateral_velocity: f64,
+    pub angular_velocity: f64,
+    pub balance: f64,
+    pub twist: f64,
+    pub foot_slip: f64,
+    pub foot_stance: f64,
+    pub foot_clear: f64,
+    pub foot_z_velocity: f64,
+    pub joint_constraints: f64,
+    pub joint_torque: f64,
+    pub joint_velocity: f64,
+    pub action_smooth: f64,
+    pub rg_frequency: f64,
+    pub rg_phase: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        RewardWeights {
+            forward_velocity: 2.0,
+            lateral_velocity: 2.0,
+            angular_velocity: 1.5,
+            balance: 1.3,
+            twist: -0.6,
+            foot_slip: -0.07,
+            foot_stance: 1.0,
+            foot_clear: 0.7,
+            foot_z_velocity: -0.03,
+            joint_constraints: -0.8,
+            joint_torque: -0.0012,
+            joint_velocity: -0.0008,
+            action_smooth: -0.016,
+            rg_frequency: -0.03,
+            rg_phase: 1.0,
+        }
+    }
+}
+
+impl RewardWeights {
+    /// The weights as an array in term order.
+    pub fn as_array(&self) -> [f64; 15] {
+        [
+            self.forward_velocity,
+            self.lateral_velocity,
+            self.angular_velocity,
+            self.balance,
+            self.twist,
+            self.foot_slip,
+            self.foot_stance,
+            self.foot_clear,
+            self.foot_z_velocity,
+            self.joint_constraints,
+            self.joint_torque,
+            self.joint_velocity,
+            self.action_smooth,
+            self.rg_frequency,
+            self.rg_phase,
+        ]
+    }
+}
+
+/// k_c ← k_c^k_d once per training iteration (paper Sec. III-F).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurriculumConfig {
+    pub k_c0: f64,
+    pub k_d: f64,
+}
+
+impl Default for CurriculumConfig {
+    fn default() -> Self {
+        CurriculumConfig {
+            k_c0: 0.3,
+            k_d: 0.997,
+        }
+    }
+}
+
+fn check_interval(file: &str, key: &str, v: [f64; 2], lo: f64, hi: f64) -> Result<(), Error> {
+    check_range(file, &format!("{key}[0]"), v[0], lo, hi)?;
+    check_range(file, &format!("{key}[1]"), v[1], lo, hi)?;
+    if v[0] > v[1] {
+        return Err(Error::Config {
+            file: file.into(),
+            msg: format!("{key} = {v:?}: the lower bound exceeds the upper"),
+        });
+    }
+    Ok(())
+}
+
+impl Config {
+    /// Reads, parses and checks a TOML file. Unknown keys, bad types and out-of-range
+    /// values are refused with the file, the line or key, and the allowed range.
+    pub fn load(path: &std::path::Path) -> Result<Config, Error> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: file.clone(),
+            what: "cannot read config".into(),
+            source: e,
+        })?;
+        Config::parse(&text, &file)
+    }
+
+    /// Parses and checks TOML text; `file` names it in messages.
+    pub fn parse(text: &str, file: &str) -> Result<Config, Error> {
+        let cfg: Config = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| format!(" (line {})", text[..s.start].matches('\n').count() + 1))
+                .unwrap_or_default();
+            Error::Config {
+                file: file.into(),
+                msg: format!("{}{at}", e.message().trim()),
+            }
+        })?;
+        cfg.validate(file)?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self, file: &str) -> Result<(), Error> {
+        let e = &self.env;
+        check_range(file, "env.num_envs", e.num_envs as f64, 1.0, 65536.0)?;
+        check_range(file, "env.threads", e.threads as f64, 0.0, 1024.0)?;
+        check_range(file, "env.episode_s", e.episode_s, 0.01, 3600.0)?;
+        check_range(file, "env.policy_dt_s", e.policy_dt_s, self.sim.dt_s, 1.0)?;
+        let ratio = e.policy_dt_s / self.sim.dt_s;
+        if (ratio - ratio.round()).abs() > 1e-6 {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: format!(
+                    "env.policy_dt_s = {} must be a whole multiple of sim.dt_s = {}",
+                    e.policy_dt_s, self.sim.dt_s
+                ),
+            });
+        }
+        check_range(file, "env.f_max_hz", e.f_max_hz, 0.0, 50.0)?;
+        check_range(file, "env.pos_scale_rad", e.pos_scale_rad, 0.0, 3.2)?;
+        check_range(file, "env.hills_fraction", e.hills_fraction, 0.0, 1.0)?;
+        let spread_max = self.sim.terrain.size_m / 2.0;
+        check_range(
+            file,
+            "env.hills_start_spread_m",
+            e.hills_start_spread_m,
+            0.0,
+            spread_max,
+        )?;
+        check_interval(file, "env.command.vx", e.command.vx, -10.0, 10.0)?;
+        check_interval(file, "env.command.vy", e.command.vy, -10.0, 10.0)?;
+        check_interval(file, "env.command.wz", e.command.wz, -10.0, 10.0)?;
+        check_range(file, "env.push.interval_s", e.push.interval_s, 0.01, 3600.0)?;
+        check_range(
+            file,
+            "env.push.duration_s",
+            e.push.duration_s,
+            0.0,
+            e.push.interval_s,
+        )?;
+        check_interval(file, "env.push.force_n", e.push.force_n, 0.0, 1000.0)?;
+        let r = &e.randomization;
+        check_interval(
+            file,
+            "env.randomization.mass_scale",
+            r.mass_scale,
+            0.1,
+            10.0,
+        )?;
+        check_interval(
+            file,
+            "env.randomization.inertia_scale",
+            r.inertia_scale,
+            0.1,
+            10.0,
+        )?;
+        let max_latency_ms = self.sim.sensor_history_s * 1000.0;
+        check_interval(
+            file,
+            "env.randomization.latency_ms",
+            r.latency_ms,
+            0.0,
+            max_latency_ms,
+        )?;
+        check_interval(
+            file,
+            "env.randomization.motor_strength",
+            r.motor_strength,
+            0.0,
+            10.0,
+        )?;
+        check_interval(file, "env.randomization.friction", r.friction, 0.0, 5.0)?;
+        let n = &e.noise;
+        check_range(file, "env.noise.lin_vel", n.lin_vel, 0.0, 10.0)?;
+        check_range(file, "env.noise.ang_vel", n.ang_vel, 0.0, 10.0)?;
+        check_range(file, "env.noise.gravity", n.gravity, 0.0, 1.0)?;
+        check_range(file, "env.noise.q", n.q, 0.0, 1.0)?;
+        check_range(file, "env.noise.qd", n.qd, 0.0, 100.0)?;
+        let rw = &self.reward;
+        for (k, c) in rw.c.iter().enumerate() {
+            check_range(file, &format!("reward.c[{k}]"), *c, 0.0, 100.0)?;
+        }
+        check_range(
+            file,
+            "reward.command_coef_min",
+            rw.command_coef_min,
+            1e-3,
+            10.0,
+        )?;
+        check_range(
+            file,
+            "reward.foot_height_threshold_m",
+            rw.foot_height_threshold_m,
+            0.0,
+            0.5,
+        )?;
+        for (k, w) in rw.weights.as_array().iter().enumerate() {
+            check_range(
+                file,
+                &format!("reward.weights (term {})", k + 1),
+                *w,
+                -1e3,
+                1e3,
+            )?;
+        }
+        check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
+        check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
+        self.sim.validate(file)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +656,57 @@ mod tests {
             (t.roughness, t.frequency_per_m, t.amplitude_m),
             (0.3, 0.1, 0.05)
         );
+    }
+
+    #[test]
+    fn a_config_file_with_an_unknown_key_names_it_and_its_line() {
+        let text = "[env]\nmode = \"rhy_inc\"\n\n[reward]\nc = [1.0, 1.0, 1.0, 1.0]\nwieghts = 3\n";
+        let e = Config::parse(text, "configs/x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("configs/x.toml: unknown field `wieghts`"),
+            "{e}"
+        );
+        assert!(e.ends_with("(line 6)"), "{e}");
+        assert_eq!(e.lines().count(), 1);
+        let e = Config::parse("[env]\nmode = \"walk\"\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown variant `walk`") && e.contains("rhy_inc"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn config_ranges_name_key_and_range() {
+        let e = Config::parse("[env]\nhills_fraction = 1.5\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "c.toml: env.hills_fraction = 1.5 is out of range; allowed 0 ..= 1"
+        );
+        let e = Config::parse("[env.command]\nvx = [2.0, 0.3]\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("env.command.vx = [2.0, 0.3]: the lower bound exceeds the upper"),
+            "{e}"
+        );
+        let e = Config::parse("[env]\npolicy_dt_s = 0.0103\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("whole multiple of sim.dt_s"), "{e}");
+        let e = Config::parse("[env.randomization]\nlatency_ms = [16.0, 80.0]\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("env.randomization.latency_ms[1] = 80 is out of range; allowed 0 ..= 40"),
+            "{e}"
+        );
+        Config::parse("", "empty.toml").expect("all defaults are valid");
     }
 
     #[test]

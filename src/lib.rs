@@ -14,9 +14,12 @@
 //! - [`bench`]: `rhyloc bench`
 //! - [`error`]: the error type whose messages the CLI prints
 
+pub mod action;
 pub mod bench;
 pub mod config;
+pub mod env;
 pub mod error;
+pub mod rhythm;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::config::{Config, SimConfig, TerrainKind};
 use rhyloc::scenario::{Gait, Scenario};
 use rhyloc::{Error, bench, robot, scenario};
 
@@ -126,7 +126,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             solver_iterations,
             json,
         } => {
-            let cfg = sim_config(solver_iterations)?;
+            let cfg = Config {
+                sim: sim_config(solver_iterations)?,
+                ..Config::default()
+            };
             let model = load_robot(urdf)?;
             let report = bench::run(&model, &cfg);
             print(&report, json);

@@ -225,9 +225,10 @@ fn hills_height_query_matches_the_collider_surface() {
         "hills are flat: {max_h}"
     );
     let c = t.collider();
+    // Off the grid lines: parry's ray cast can miss exactly through a vertex.
     for k in 0..200 {
-        let x = -15.0 + 0.1537 * k as f32;
-        let y = 9.0 - 0.0913 * k as f32;
+        let x = -14.987 + 0.1537 * k as f32;
+        let y = 9.0113 - 0.0913 * k as f32;
         let ray = Ray::new(Vector::new(x, y, 1.0), Vector::new(0.0, 0.0, -1.0));
         let toi = c
             .shape

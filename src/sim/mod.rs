@@ -24,6 +24,7 @@
 
 pub mod actuator;
 pub mod parallel;
+pub mod sensors;
 pub mod terrain;
 
 use rapier3d::prelude::*;
@@ -31,6 +32,7 @@ use rapier3d::prelude::*;
 use crate::config::SimConfig;
 use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
 pub use actuator::Actuator;
+pub use sensors::{SensorFrame, SensorHistory};
 pub use terrain::Terrain;
 
 /// World gravity (m/s²), z up.
@@ -90,12 +92,31 @@ struct JointInfo {
     axis: Vector,
 }
 
+/// Number of rigid bodies of the robot: the trunk, then the child body of each joint.
+pub const NUM_BODIES: usize = 1 + NUM_JOINTS;
+
+/// A body's nominal mass properties, kept for randomisation.
+#[derive(Clone, Debug)]
+struct NominalBody {
+    handle: RigidBodyHandle,
+    inertial: robot::Inertial,
+    /// Joint axis (body frame) and reflected rotor inertia about it.
+    axis: Vector,
+    armature_kgm2: f32,
+}
+
 /// One robot, its ground and its actuators in a rapier world.
 pub struct Sim {
     world: PhysicsWorld,
     actuator: Actuator,
-    motor_strength: f32,
+    /// Motor-strength scale per joint (Table I).
+    motor_strength: [f32; NUM_JOINTS],
     trunk: RigidBodyHandle,
+    nominal: Vec<NominalBody>,
+    sensors: SensorHistory,
+    /// Σ|τ| per joint and the number of steps summed, since the last `take_mean_abs_torque`.
+    abs_tau_sum: [f32; NUM_JOINTS],
+    abs_tau_steps: u32,
     joints: [JointInfo; NUM_JOINTS],
     feet: [(ColliderHandle, Vector, f32); NUM_LEGS],
     trunk_colliders: Vec<ColliderHandle>,
@@ -123,17 +144,28 @@ fn pose_of(o: &robot::Origin) -> Pose {
     Pose::from_parts(v3(o.xyz_m), r)
 }
 
-/// Mass properties of `b`, plus `armature_kgm2` of inertia about the unit axis `axis`
-/// (body frame) for a body moved by a geared motor.
-fn mass_props(b: &robot::Body, axis: Vector, armature_kgm2: f32) -> MassProperties {
-    let i = &b.inertial.inertia;
+/// Mass properties of a link scaled by `mass_scale` and `inertia_scale`, plus
+/// `armature_kgm2` of (unscaled) inertia about the unit `axis` (body frame) for a body
+/// moved by a geared motor.
+fn mass_props(
+    b: &robot::Inertial,
+    axis: Vector,
+    armature_kgm2: f32,
+    mass_scale: f32,
+    inertia_scale: f32,
+) -> MassProperties {
+    let i = &b.inertia;
     let m = Matrix::from_cols(
         Vector::new(i[0][0] as f32, i[1][0] as f32, i[2][0] as f32),
         Vector::new(i[0][1] as f32, i[1][1] as f32, i[2][1] as f32),
         Vector::new(i[0][2] as f32, i[1][2] as f32, i[2][2] as f32),
     );
     let arm = Matrix::from_cols(axis * axis.x, axis * axis.y, axis * axis.z) * armature_kgm2;
-    MassProperties::with_inertia_matrix(v3(b.inertial.com_m), b.inertial.mass_kg as f32, m + arm)
+    MassProperties::with_inertia_matrix(
+        v3(b.com_m),
+        b.mass_kg as f32 * mass_scale,
+        m * inertia_scale + arm,
+    )
 }
 
 fn shape_of(s: &robot::Shape) -> SharedShape {
@@ -181,12 +213,26 @@ impl Sim {
             &mut world.bodies,
         );
 
-        let new_body = |world: &mut PhysicsWorld, b: &robot::Body, axis: Vector, arm: f64| {
-            world.bodies.insert(
+        let mut nominal = Vec::with_capacity(NUM_BODIES);
+        let mut new_body = |world: &mut PhysicsWorld, b: &robot::Body, axis: Vector, arm: f64| {
+            let handle = world.bodies.insert(
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
-                    .additional_mass_properties(mass_props(b, axis, arm as f32)),
-            )
+                    .additional_mass_properties(mass_props(
+                        &b.inertial,
+                        axis,
+                        arm as f32,
+                        1.0,
+                        1.0,
+                    )),
+            );
+            nominal.push(NominalBody {
+                handle,
+                inertial: b.inertial,
+                axis,
+                armature_kgm2: arm as f32,
+            });
+            handle
         };
         let collider = |s: &robot::Collider| {
             ColliderBuilder::new(shape_of(&s.shape))
@@ -271,8 +317,12 @@ impl Sim {
                 torque_limit_nm: cfg.torque_limit_nm as f32,
                 speed_limit_rad_s: cfg.speed_limit_rad_s as f32,
             },
-            motor_strength: 1.0,
+            motor_strength: [1.0; NUM_JOINTS],
             trunk,
+            nominal,
+            sensors: SensorHistory::new(((cfg.sensor_history_s / cfg.dt_s).ceil() as usize).max(1)),
+            abs_tau_sum: [0.0; NUM_JOINTS],
+            abs_tau_steps: 0,
             joints: joints.try_into().expect("12 joints"),
             feet: feet.try_into().expect("4 feet"),
             trunk_colliders,
@@ -322,6 +372,8 @@ impl Sim {
         }
         self.q_target = *q;
         self.tau = [0.0; NUM_JOINTS];
+        self.abs_tau_sum = [0.0; NUM_JOINTS];
+        self.abs_tau_steps = 0;
         self.push_until_s = 0.0;
         self.push_force_world = Vector::ZERO;
         // Refresh contacts for the new placement without advancing time.
@@ -329,6 +381,69 @@ impl Sim {
         self.world.integration_parameters.dt = 0.0;
         self.world.step();
         self.world.integration_parameters.dt = dt;
+        let frame = self.sensor_frame_now();
+        self.sensors.fill(frame);
+    }
+
+    /// The sensors' view of the current state.
+    fn sensor_frame_now(&self) -> SensorFrame {
+        let mut f = SensorFrame::default();
+        for j in 0..NUM_JOINTS {
+            let (q, qd, _) = self.joint_q_qd(j);
+            f.q_rad[j] = q;
+            f.qd_rad_s[j] = qd;
+        }
+        self.fill_imu(&mut f);
+        f
+    }
+
+    fn fill_imu(&self, f: &mut SensorFrame) {
+        let b = &self.world.bodies[self.trunk];
+        let inv = b.rotation().inverse();
+        f.base_lin_vel_body = inv * b.linvel();
+        f.base_ang_vel_body = inv * b.angvel();
+        f.gravity_body = inv * Vector::new(0.0, 0.0, -1.0);
+    }
+
+    /// Sensor history, newest first through [`SensorHistory::delayed`].
+    pub fn sensors(&self) -> &SensorHistory {
+        &self.sensors
+    }
+
+    /// Scales every body's mass and inertia from its nominal value (Table I); bodies in
+    /// the order trunk, then the child body of each joint.
+    pub fn set_mass_scales(
+        &mut self,
+        mass_scale: &[f32; NUM_BODIES],
+        inertia_scale: &[f32; NUM_BODIES],
+    ) {
+        for (k, n) in self.nominal.iter().enumerate() {
+            let mp = mass_props(
+                &n.inertial,
+                n.axis,
+                n.armature_kgm2,
+                mass_scale[k],
+                inertia_scale[k],
+            );
+            self.world.bodies[n.handle].set_additional_mass_properties(mp, true);
+        }
+    }
+
+    /// Total mass of the robot as simulated (kg).
+    pub fn total_mass_kg(&self) -> f32 {
+        self.nominal
+            .iter()
+            .map(|n| self.world.bodies[n.handle].mass())
+            .sum()
+    }
+
+    /// Mean |τ| per joint over the physics steps since the last call (N·m), then restarts.
+    pub fn take_mean_abs_torque(&mut self) -> [f32; NUM_JOINTS] {
+        let n = self.abs_tau_steps.max(1) as f32;
+        let mean = self.abs_tau_sum.map(|s| s / n);
+        self.abs_tau_sum = [0.0; NUM_JOINTS];
+        self.abs_tau_steps = 0;
+        mean
     }
 
     /// World poses of the 12 leg bodies for base pose `base` and joint angles `q`.
@@ -365,9 +480,14 @@ impl Sim {
         (&self.q_lower, &self.q_upper)
     }
 
-    /// Motor-strength scale (1 = nominal).
+    /// Motor-strength scale of every joint (1 = nominal).
     pub fn set_motor_strength(&mut self, s: f32) {
-        self.motor_strength = s;
+        self.motor_strength = [s; NUM_JOINTS];
+    }
+
+    /// Motor-strength scale per joint (Table I randomises each motor).
+    pub fn set_motor_strengths(&mut self, s: &[f32; NUM_JOINTS]) {
+        self.motor_strength = *s;
     }
 
     /// Ground friction coefficient (feet and trunk against the terrain).
@@ -422,13 +542,21 @@ impl Sim {
     /// Advances one physics step: PD torques from the current state, push, rapier step.
     pub fn step(&mut self) {
         let mut axes = [Vector::ZERO; NUM_JOINTS];
+        let mut frame = SensorFrame::default();
         for (j, axis) in axes.iter_mut().enumerate() {
             let (q, qd, a) = self.joint_q_qd(j);
+            frame.q_rad[j] = q;
+            frame.qd_rad_s[j] = qd;
             self.tau[j] = self
                 .actuator
-                .torque(self.q_target[j], q, qd, self.motor_strength);
+                .torque(self.q_target[j], q, qd, self.motor_strength[j]);
+            self.abs_tau_sum[j] += self.tau[j].abs();
             *axis = a;
         }
+        self.abs_tau_steps += 1;
+        // The sensors sample the state this step starts from.
+        self.fill_imu(&mut frame);
+        self.sensors.push(frame);
         let bodies = &mut self.world.bodies;
         bodies[self.trunk].reset_torques(false);
         for ji in &self.joints {

@@ -1,0 +1,290 @@
+//! One environment of the paper's MDP (SPEC.md §4): the simulator plus the rhythm
+//! generator, the joint-command layer, observation (latency, noise), reward, commands,
+//! pushes, randomisation, termination and time-outs. [`vec_env::VecEnv`] runs many.
+
+pub mod command;
+pub mod curriculum;
+pub mod obs;
+pub mod randomize;
+pub mod reward;
+pub mod vec_env;
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::Vector;
+
+use crate::action::{ActionMode, JointCommand};
+use crate::config::{
+    CommandConfig, Config, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
+};
+use crate::rhythm::Rhythm;
+use crate::robot::{self, NUM_JOINTS, RobotModel};
+use crate::sim::{Sim, Terrain};
+use obs::ObsState;
+use reward::{NUM_TERMS, RewardInput, RewardParams};
+
+/// Clearance of the lowest foot when an episode starts (m).
+pub const RESET_CLEARANCE_M: f32 = 0.001;
+
+/// Everything an environment needs that does not change between steps, shared by all.
+#[derive(Clone, Debug)]
+pub struct EnvParams {
+    pub mode: ActionMode,
+    pub joint_command: JointCommand,
+    pub reward: RewardParams,
+    pub physics_steps_per_policy_step: usize,
+    pub policy_dt_s: f32,
+    pub physics_dt_s: f64,
+    pub f_max_hz: f32,
+    pub episode_steps: u32,
+    pub hills_start_spread_m: f32,
+    pub command: CommandConfig,
+    pub push: PushConfig,
+    pub randomization: RandomizationConfig,
+    pub noise: NoiseConfig,
+}
+
+impl EnvParams {
+    pub fn new(cfg: &Config, model: &RobotModel) -> Self {
+        let e = &cfg.env;
+        let (lo, hi) = model.joint_limits();
+        let substeps = (e.policy_dt_s / cfg.sim.dt_s).round() as usize;
+        EnvParams {
+            mode: e.mode,
+            joint_command: JointCommand {
+                mode: e.mode,
+                pos_scale_rad: e.pos_scale_rad as f32,
+                // Eq. 3: Δq_max = q̇_max·T.
+                dq_max_rad: (cfg.sim.speed_limit_rad_s * e.policy_dt_s) as f32,
+                q_ref: robot::q_ref().map(|v| v as f32),
+                q_lower: lo.map(|v| v as f32),
+                q_upper: hi.map(|v| v as f32),
+            },
+            reward: RewardParams::new(&cfg.reward),
+            physics_steps_per_policy_step: substeps,
+            policy_dt_s: e.policy_dt_s as f32,
+            physics_dt_s: cfg.sim.dt_s,
+            f_max_hz: e.f_max_hz as f32,
+            episode_steps: (e.episode_s / e.policy_dt_s).round() as u32,
+            hills_start_spread_m: e.hills_start_spread_m as f32,
+            command: e.command.clone(),
+            push: e.push.clone(),
+            randomization: e.randomization.clone(),
+            noise: e.noise.clone(),
+        }
+    }
+}
+
+/// What one policy step produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepResult {
+    pub reward: f32,
+    pub terms: [f32; NUM_TERMS],
+    /// The trunk touched the ground: the episode ends, no bootstrapping.
+    pub terminated: bool,
+    /// The episode reached its length: it ends, but the value should be bootstrapped.
+    pub timed_out: bool,
+}
+
+/// Time spent in the physics and in everything an environment does (step, reset,
+/// observe), in ns, for `rhyloc bench`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTiming {
+    pub physics_ns: u64,
+    pub total_ns: u64,
+}
+
+/// One environment.
+pub struct Env {
+    sim: Sim,
+    rng: ChaCha8Rng,
+    rhythm: Rhythm,
+    q_target: [f32; NUM_JOINTS],
+    prev_action: Vec<f32>,
+    command: [f32; 3],
+    latency_steps: usize,
+    step_in_episode: u32,
+    next_push_s: f64,
+    episode_start_s: f64,
+    pub timing: StepTiming,
+}
+
+impl Env {
+    /// Environment `index` of a run seeded with `seed`, on `terrain`.
+    pub fn new(
+        p: &EnvParams,
+        model: &RobotModel,
+        cfg: &Config,
+        terrain: Terrain,
+        seed: u64,
+        index: u64,
+    ) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(index);
+        let mut env = Env {
+            sim: Sim::new(model, &cfg.sim, terrain),
+            rng,
+            rhythm: Rhythm::default(),
+            q_target: p.joint_command.q_ref,
+            prev_action: vec![0.0; p.mode.act_dim()],
+            command: [0.0; 3],
+            latency_steps: 0,
+            step_in_episode: 0,
+            next_push_s: 0.0,
+            episode_start_s: 0.0,
+            timing: StepTiming::default(),
+        };
+        env.reset(p);
+        env
+    }
+
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    pub fn rhythm(&self) -> &Rhythm {
+        &self.rhythm
+    }
+
+    pub fn command(&self) -> [f32; 3] {
+        self.command
+    }
+
+    pub fn set_command(&mut self, command: [f32; 3]) {
+        self.command = command;
+    }
+
+    pub fn q_target(&self) -> &[f32; NUM_JOINTS] {
+        &self.q_target
+    }
+
+    /// Starts a new episode: Table I draw, pose, heading, command, RG phases.
+    pub fn reset(&mut self, p: &EnvParams) {
+        let t0 = Instant::now();
+        let draw = randomize::Draw::sample(&p.randomization, &mut self.rng);
+        draw.apply(&mut self.sim);
+        self.latency_steps = (draw.latency_s / p.physics_dt_s).round() as usize;
+        let xy = if self.sim.terrain().kind() == TerrainKind::Hills {
+            let s = p.hills_start_spread_m;
+            Vector::new(
+                self.rng.random_range(-s..=s),
+                self.rng.random_range(-s..=s),
+                0.0,
+            )
+        } else {
+            Vector::ZERO
+        };
+        let yaw = self
+            .rng
+            .random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        self.q_target = p.joint_command.q_ref;
+        self.sim.reset(xy, yaw, &self.q_target, RESET_CLEARANCE_M);
+        self.command = command::sample(&p.command, &mut self.rng);
+        self.rhythm = if p.mode.has_rg() {
+            Rhythm::random(&mut self.rng)
+        } else {
+            Rhythm::default()
+        };
+        self.prev_action.iter_mut().for_each(|v| *v = 0.0);
+        self.step_in_episode = 0;
+        self.episode_start_s = self.sim.time_s();
+        self.next_push_s = self.episode_start_s + p.push.interval_s;
+        self.timing.total_ns += t0.elapsed().as_nanos() as u64;
+    }
+
+    /// The observation the policy sees now: sensors `latency` ago, plus noise.
+    pub fn observe(&mut self, p: &EnvParams, out: &mut [f32]) {
+        let t0 = Instant::now();
+        let mut s = ObsState::from(
+            self.sim
+                .sensors()
+                .delayed(self.latency_steps.saturating_sub(1)),
+        );
+        obs::add_noise(&mut s, &p.noise, &mut self.rng);
+        obs::build(p.mode, &self.command, &s, &self.q_target, &self.rhythm, out);
+        self.timing.total_ns += t0.elapsed().as_nanos() as u64;
+    }
+
+    /// Applies `action`, advances one policy step and scores it with curriculum `k_c`.
+    pub fn step(&mut self, p: &EnvParams, action: &[f32], k_c: f32) -> StepResult {
+        let t0 = Instant::now();
+        let (rg_out, joint_out) = p.mode.split(action);
+        if p.mode.has_rg() {
+            self.rhythm.step(&rg_out, p.f_max_hz, p.policy_dt_s);
+        }
+        self.q_target = p.joint_command.targets(&joint_out, &self.q_target);
+        self.sim.set_q_target(&self.q_target);
+        if p.push.enabled && self.sim.time_s() + 1e-9 >= self.next_push_s {
+            let s = self.sim.state();
+            let lateral = s.base_rot_world * Vector::Y;
+            let lateral = Vector::new(lateral.x, lateral.y, 0.0).normalize_or_zero();
+            let [lo, hi] = p.push.force_n;
+            let f = if hi > lo {
+                self.rng.random_range(lo..=hi)
+            } else {
+                lo
+            };
+            let sign = if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            self.sim
+                .push(lateral * (sign * f) as f32, p.push.duration_s);
+            self.next_push_s += p.push.interval_s;
+        }
+        let t1 = Instant::now();
+        self.sim.step_n(p.physics_steps_per_policy_step);
+        let t2 = Instant::now();
+        let s = self.sim.state();
+        let abs_tau = self.sim.take_mean_abs_torque();
+        let g = s.gravity_body;
+        let roll = (-g.y).atan2(-g.z);
+        let pitch = g.x.clamp(-1.0, 1.0).asin();
+        let rg_stance = self.rhythm.stance_all();
+        let input = RewardInput {
+            command: self.command,
+            lin_vel_body: s.base_lin_vel_body,
+            ang_vel_body: s.base_ang_vel_body,
+            roll_pitch: [roll, pitch],
+            foot_vel_world: s.foot_vel_world,
+            foot_height_m: s.foot_height_m,
+            stance: if p.mode.has_rg() {
+                rg_stance
+            } else {
+                s.foot_contact
+            },
+            contact: s.foot_contact,
+            rg_freq_hz: p.mode.has_rg().then_some(self.rhythm.freq_hz),
+            q_rad: s.q_rad,
+            q_ref_rad: p.joint_command.q_ref,
+            abs_tau_nm: abs_tau,
+            qd_rad_s: s.qd_rad_s,
+            action,
+            prev_action: &self.prev_action,
+        };
+        let terms = reward::terms(&p.reward, &input, k_c);
+        self.prev_action.copy_from_slice(action);
+        self.step_in_episode += 1;
+        let terminated = s.trunk_contact;
+        let timed_out = !terminated && self.step_in_episode >= p.episode_steps;
+        let t3 = Instant::now();
+        self.timing.physics_ns += (t2 - t1).as_nanos() as u64;
+        self.timing.total_ns += (t3 - t0).as_nanos() as u64;
+        StepResult {
+            reward: terms.iter().sum(),
+            terms,
+            terminated,
+            timed_out,
+        }
+    }
+
+    /// Policy steps taken in this episode.
+    pub fn episode_steps(&self) -> u32 {
+        self.step_in_episode
+    }
+}
+
+/// Whether environment `index` is on the hills, spreading a `fraction` of all
+/// environments evenly over the indices.
+pub fn on_hills(index: usize, fraction: f64) -> bool {
+    ((index + 1) as f64 * fraction).floor() > (index as f64 * fraction).floor()
+}

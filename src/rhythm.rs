@@ -1,0 +1,115 @@
+//! The rhythm generator (RG): one phase oscillator per leg whose frequency the policy sets
+//! (paper Sec. III-D, Eq. 4). φ ∈ [0, π) is stance, [π, 2π) is swing.
+
+use std::f32::consts::{PI, TAU};
+
+use rand::Rng;
+
+use crate::robot::NUM_LEGS;
+
+/// The four legs' phases and current frequencies.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rhythm {
+    /// φ per leg, in [0, 2π).
+    pub phase: [f32; NUM_LEGS],
+    /// f per leg (Hz), in [0, f_max].
+    pub freq_hz: [f32; NUM_LEGS],
+}
+
+/// Maps a raw policy output o to a frequency f = f_max · clip((o + 1) / 2, 0, 1), so f ≥ 0
+/// always and legs can only move forward through their cycle.
+#[inline]
+pub fn freq_from_output(o: f32, f_max_hz: f32) -> f32 {
+    f_max_hz * ((o + 1.0) * 0.5).clamp(0.0, 1.0)
+}
+
+impl Rhythm {
+    /// Phases uniform in [0, 2π) per leg (no gait baked in), frequencies zero.
+    pub fn random(rng: &mut impl Rng) -> Self {
+        let mut r = Rhythm::default();
+        for p in r.phase.iter_mut() {
+            *p = rng.random_range(0.0..TAU);
+        }
+        r
+    }
+
+    /// Eq. 4: φ_t = (φ_{t−1} + 2π f T) mod 2π, with f from the policy's outputs `o`.
+    pub fn step(&mut self, o: &[f32; NUM_LEGS], f_max_hz: f32, dt_s: f32) {
+        for ((phase, freq), &o) in self.phase.iter_mut().zip(&mut self.freq_hz).zip(o) {
+            *freq = freq_from_output(o, f_max_hz);
+            let p = (*phase + TAU * *freq * dt_s).rem_euclid(TAU);
+            // rem_euclid can round up to exactly 2π in f32.
+            *phase = if p >= TAU { 0.0 } else { p };
+        }
+    }
+
+    /// I_f: the RG says leg `i` is in stance (φ ∈ [0, π)).
+    #[inline]
+    pub fn stance(&self, i: usize) -> bool {
+        self.phase[i] < PI
+    }
+
+    /// I_f for all legs.
+    pub fn stance_all(&self) -> [bool; NUM_LEGS] {
+        std::array::from_fn(|i| self.stance(i))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn frequency_is_clipped_to_zero_and_f_max() {
+        assert_eq!(freq_from_output(-3.0, 4.0), 0.0);
+        assert_eq!(freq_from_output(-1.0, 4.0), 0.0);
+        assert_eq!(freq_from_output(0.0, 4.0), 2.0);
+        assert_eq!(freq_from_output(1.0, 4.0), 4.0);
+        assert_eq!(freq_from_output(9.0, 4.0), 4.0);
+    }
+
+    #[test]
+    fn phase_advances_by_eq4_and_wraps_in_range() {
+        let mut r = Rhythm {
+            phase: [0.0, 3.0, 6.2, 1.0],
+            freq_hz: [0.0; 4],
+        };
+        r.step(&[0.0, 1.0, 1.0, -1.0], 4.0, 0.01);
+        let d2 = TAU * 2.0 * 0.01;
+        let d4 = TAU * 4.0 * 0.01;
+        assert!((r.phase[0] - d2).abs() < 1e-6);
+        assert!((r.phase[1] - (3.0 + d4)).abs() < 1e-6);
+        assert!(
+            (r.phase[2] - (6.2 + d4 - TAU)).abs() < 1e-5,
+            "wrapped: {}",
+            r.phase[2]
+        );
+        assert_eq!(r.phase[3], 1.0, "f = 0 holds the phase");
+        assert_eq!(r.freq_hz, [2.0, 4.0, 4.0, 0.0]);
+    }
+
+    #[test]
+    fn phase_stays_in_range_for_any_nonnegative_frequency() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut r = Rhythm::random(&mut rng);
+        for k in 0..100_000 {
+            let o: [f32; 4] = std::array::from_fn(|_| rng.random_range(-5.0..5.0));
+            // Also enormous f_max and time steps: still in [0, 2π).
+            let (f_max, dt) = if k % 7 == 0 { (1e6, 0.37) } else { (4.0, 0.01) };
+            r.step(&o, f_max, dt);
+            for p in r.phase {
+                assert!((0.0..TAU).contains(&p), "phase {p} out of [0, 2π)");
+            }
+        }
+    }
+
+    #[test]
+    fn stance_is_the_first_half_cycle() {
+        let r = Rhythm {
+            phase: [0.0, PI - 1e-4, PI, 6.0],
+            freq_hz: [0.0; 4],
+        };
+        assert_eq!(r.stance_all(), [true, true, false, false]);
+    }
+}

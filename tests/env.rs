@@ -1,0 +1,296 @@
+//! The environment: observation layout per mode, configs, latency, increments, pushes,
+//! randomisation, time-outs vs terminations, determinism across thread counts.
+
+use rapier3d::math::Vector;
+use rhyloc::action::ActionMode;
+use rhyloc::config::Config;
+use rhyloc::env::obs::{self, ObsState};
+use rhyloc::env::vec_env::VecEnv;
+use rhyloc::env::{Env, EnvParams, on_hills};
+use rhyloc::rhythm::Rhythm;
+use rhyloc::robot::{self, RobotModel};
+use rhyloc::sim::Terrain;
+
+fn model() -> RobotModel {
+    robot::urdf::load(&rhyloc::default_urdf_path()).unwrap()
+}
+
+/// A calm configuration: flat, no noise, no pushes, no randomisation.
+fn calm(mode: ActionMode, n: usize) -> Config {
+    let mut c = Config::default();
+    c.env.mode = mode;
+    c.env.num_envs = n;
+    c.env.hills_fraction = 0.0;
+    c.env.noise.enabled = false;
+    c.env.push.enabled = false;
+    c.env.randomization.enabled = false;
+    c
+}
+
+#[test]
+fn observation_order_and_size_for_every_mode() {
+    let s = ObsState {
+        lin_vel_body: Vector::new(1.0, 2.0, 3.0),
+        ang_vel_body: Vector::new(4.0, 5.0, 6.0),
+        gravity_body: Vector::new(7.0, 8.0, 9.0),
+        q_rad: std::array::from_fn(|j| 10.0 + j as f32),
+        qd_rad_s: std::array::from_fn(|j| 30.0 + j as f32),
+    };
+    let q_target: [f32; 12] = std::array::from_fn(|j| 100.0 + 2.0 * j as f32);
+    let rhythm = Rhythm {
+        phase: [0.0, 1.0, 2.0, 3.0],
+        freq_hz: [0.5, 1.5, 2.5, 3.5],
+    };
+    for mode in ActionMode::ALL {
+        let mut out = vec![f32::NAN; mode.obs_dim()];
+        obs::build(mode, &[0.1, 0.2, 0.3], &s, &q_target, &rhythm, &mut out);
+        assert!(
+            out.iter().all(|v| v.is_finite()),
+            "{mode:?}: every slot written"
+        );
+        assert_eq!(out.len(), if mode.has_rg() { 60 } else { 48 });
+        assert_eq!(obs::names(mode).len(), out.len());
+        assert_eq!(&out[0..3], &[0.1, 0.2, 0.3]);
+        assert_eq!(&out[3..12], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        assert_eq!(out[12], 10.0);
+        assert_eq!(out[23], 21.0);
+        assert_eq!(out[24], 30.0);
+        assert_eq!(out[35], 41.0);
+        // q_e = q̂ − q
+        assert_eq!(out[36], 100.0 - 10.0);
+        assert_eq!(out[47], 122.0 - 21.0);
+        if mode.has_rg() {
+            for i in 0..4 {
+                let p = rhythm.phase[i];
+                assert_eq!(out[48 + 2 * i], p.sin());
+                assert_eq!(out[49 + 2 * i], p.cos());
+                assert_eq!(out[56 + i], rhythm.freq_hz[i]);
+            }
+        }
+    }
+    let names = obs::names(ActionMode::RhyInc);
+    assert_eq!(names[12], "q_FR_abad");
+    assert_eq!(names[47], "q_err_RL_knee");
+    assert_eq!(names[48], "sin_phase_FR");
+    assert_eq!(names[59], "freq_RL");
+}
+
+#[test]
+fn bundled_configs_parse_with_the_paper_values() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let want = [
+        ("pos", [0.6, 1.2, 1.2, 7.5]),
+        ("inc", [0.7, 1.0, 1.0, 1.0]),
+        ("rhy_pos", [0.8, 1.2, 1.2, 7.5]),
+        ("rhy_inc", [1.0, 1.0, 1.0, 1.0]),
+    ];
+    for (name, c) in want {
+        let cfg = Config::load(&dir.join(format!("{name}.toml"))).unwrap();
+        assert_eq!(cfg.env.mode.name(), name);
+        assert_eq!(cfg.reward.c, c);
+        assert_eq!(cfg.env.num_envs, 1024);
+        assert_eq!(cfg.env.hills_fraction, 0.5);
+        assert!(cfg.env.randomization.enabled && cfg.env.push.enabled && cfg.env.noise.enabled);
+    }
+    // The defaults are the paper's RHY+INC configuration.
+    assert_eq!(
+        Config::load(&dir.join("rhy_inc.toml")).unwrap(),
+        Config::default()
+    );
+    let quick = Config::load(&dir.join("quick.toml")).unwrap();
+    assert!(quick.env.num_envs <= 64);
+}
+
+#[test]
+fn a_config_file_with_an_unknown_key_is_refused_with_file_key_and_line() {
+    let path = std::env::temp_dir().join(format!("rhyloc-bad-{}.toml", std::process::id()));
+    std::fs::write(&path, "[env]\nmode = \"rhy_inc\"\nnum_env = 8\n").unwrap();
+    let e = Config::load(&path).unwrap_err().to_string();
+    std::fs::remove_file(&path).ok();
+    assert!(e.starts_with(&path.display().to_string()), "{e}");
+    assert!(
+        e.contains("unknown field `num_env`") && e.contains("(line 3)"),
+        "{e}"
+    );
+    let e = Config::load(std::path::Path::new("nope.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("nope.toml: cannot read config"), "{e}");
+}
+
+#[test]
+fn observations_are_the_sensors_of_latency_ago() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 1);
+    cfg.env.randomization.enabled = true;
+    cfg.env.randomization.latency_ms = [20.0, 20.0]; // exactly two policy steps
+    let p = EnvParams::new(&cfg, &m);
+    let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
+    let mut history = Vec::new();
+    let mut o = vec![0.0; 60];
+    let mut action = vec![0.0f32; 16];
+    for t in 0..12 {
+        action[4 + (t % 12)] = 0.8; // move the joints so the history changes
+        env.step(&p, &action, 1.0);
+        history.push(env.sim().state().q_rad);
+        env.observe(&p, &mut o);
+        if t >= 2 {
+            assert_eq!(
+                &o[12..24],
+                &history[t - 2][..],
+                "step {t}: obs q is the state 20 ms ago"
+            );
+            assert_ne!(&o[12..24], &history[t][..]);
+        }
+    }
+}
+
+#[test]
+fn increments_move_targets_by_at_most_dq_max() {
+    let m = model();
+    let cfg = calm(ActionMode::RhyInc, 1);
+    let p = EnvParams::new(&cfg, &m);
+    assert!((p.joint_command.dq_max_rad - 0.106).abs() < 1e-6);
+    let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
+    let mut a = vec![5.0f32; 16];
+    for k in 0..20 {
+        let before = *env.q_target();
+        a.iter_mut()
+            .skip(4)
+            .for_each(|v| *v = if k % 2 == 0 { 5.0 } else { -3.0 });
+        env.step(&p, &a, 1.0);
+        for (j, (x, y)) in env.q_target().iter().zip(before).enumerate() {
+            assert!((x - y).abs() <= 0.106 + 1e-6, "joint {j} moved {}", x - y);
+        }
+    }
+}
+
+#[test]
+fn episodes_time_out_or_terminate_and_restart() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 2);
+    cfg.env.episode_s = 0.05; // 5 policy steps
+    let mut v = VecEnv::new(&cfg, &m);
+    let zeros = vec![0.0f32; 2 * 16];
+    for step in 1..=12 {
+        let r = v.step(&zeros);
+        let ends = step % 5 == 0;
+        for res in &r {
+            assert_eq!(res.timed_out, ends, "step {step}");
+            assert!(!res.terminated);
+        }
+        let finished: Vec<_> = v.finished().collect();
+        assert_eq!(finished.len(), if ends { 2 } else { 0 });
+        for e in finished {
+            assert_eq!(e.length, 5);
+            assert!(e.timed_out);
+        }
+    }
+    // Folding the knees with increments drops the trunk onto the ground: a termination.
+    let mut cfg = calm(ActionMode::Inc, 1);
+    cfg.env.episode_s = 5.0;
+    let mut v = VecEnv::new(&cfg, &m);
+    let mut fold = vec![0.0f32; 12];
+    for leg in 0..4 {
+        fold[leg * 3 + 1] = 1.0; // hips forward
+        fold[leg * 3 + 2] = 1.0; // knees bend
+    }
+    let mut terminated = false;
+    for _ in 0..200 {
+        let r = v.step(&fold);
+        if r[0].terminated {
+            assert!(!r[0].timed_out);
+            terminated = true;
+            break;
+        }
+    }
+    assert!(terminated, "the trunk never touched the ground");
+}
+
+#[test]
+fn pushes_arrive_every_interval() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 1);
+    cfg.env.push.enabled = true;
+    cfg.env.push.interval_s = 0.5;
+    cfg.env.push.force_n = [50.0, 50.0];
+    let p = EnvParams::new(&cfg, &m);
+    let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
+    let a = vec![0.0f32; 16];
+    let mut lateral = Vec::new();
+    for _ in 0..70 {
+        env.step(&p, &a, 1.0);
+        lateral.push(env.sim().state().base_lin_vel_body.y.abs());
+    }
+    assert!(lateral[45] < 0.05, "before the first push: {}", lateral[45]);
+    assert!(
+        lateral[55] > 0.2,
+        "0.05 s into the push at 0.5 s: {}",
+        lateral[55]
+    );
+}
+
+#[test]
+fn table_i_randomisation_varies_mass_and_stays_in_range() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 8);
+    cfg.env.randomization.enabled = true;
+    let v = VecEnv::new(&cfg, &m);
+    let masses: Vec<f32> = (0..8).map(|i| v.env(i).sim().total_mass_kg()).collect();
+    for w in &masses {
+        assert!(*w > 0.8 * 10.5 && *w < 1.2 * 10.5, "{w}");
+    }
+    assert!(
+        masses.windows(2).any(|p| (p[0] - p[1]).abs() > 0.05),
+        "{masses:?}"
+    );
+    let calm_env = VecEnv::new(&calm(ActionMode::RhyInc, 1), &m);
+    assert!((calm_env.env(0).sim().total_mass_kg() - 10.5).abs() < 1e-4);
+}
+
+#[test]
+fn a_share_of_the_environments_is_on_hills() {
+    let hills: Vec<bool> = (0..8).map(|i| on_hills(i, 0.5)).collect();
+    assert_eq!(hills.iter().filter(|h| **h).count(), 4);
+    assert_eq!((0..10).filter(|&i| on_hills(i, 0.3)).count(), 3);
+    assert!((0..10).all(|i| !on_hills(i, 0.0)));
+    assert!((0..10).all(|i| on_hills(i, 1.0)));
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 4);
+    cfg.env.hills_fraction = 0.5;
+    let v = VecEnv::new(&cfg, &m);
+    let kinds: Vec<_> = (0..4).map(|i| v.env(i).sim().terrain().kind()).collect();
+    assert_eq!(
+        kinds
+            .iter()
+            .filter(|k| **k == rhyloc::config::TerrainKind::Hills)
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn same_seed_same_rollout_for_any_thread_count() {
+    let m = model();
+    let run = |threads: usize, seed: u64| {
+        let mut cfg = Config::default(); // full randomisation, noise, pushes, hills
+        cfg.env.num_envs = 6;
+        cfg.env.threads = threads;
+        cfg.env.seed = seed;
+        cfg.env.push.interval_s = 0.1;
+        let mut v = VecEnv::new(&cfg, &m);
+        let mut rewards = Vec::new();
+        let mut a = vec![0.0f32; 6 * 16];
+        for t in 0..30 {
+            for (k, x) in a.iter_mut().enumerate() {
+                *x = (((k * 7 + t * 13) % 11) as f32 / 5.0) - 1.0;
+            }
+            rewards.extend(v.step(&a).iter().map(|r| r.reward));
+        }
+        (v.obs().to_vec(), rewards)
+    };
+    let one = run(1, 3);
+    assert_eq!(one, run(2, 3));
+    assert_eq!(one, run(3, 3));
+    assert_ne!(one.0, run(1, 4).0, "another seed, another rollout");
+}
