@@ -19,6 +19,7 @@ pub mod bench;
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod nn;
 pub mod rhythm;
 pub mod robot;
 pub mod scenario;
