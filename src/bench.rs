@@ -52,6 +52,62 @@ pub struct BenchReport {
     /// reward, rhythm, action, pushes, resets).
     pub env_non_physics_fraction: f64,
     pub env_count: usize,
+    /// One PPO update at the paper's size: 32768 samples (1024 × 32), 4 minibatches of
+    /// 8192, 5 epochs, actor 60-256-256-16 and critic 60-256-256-1, all cores (median of 3).
+    pub ppo_update_s: f64,
+    /// Actor mean (normaliser + MLP) for one observation, one thread (median of 2000).
+    pub policy_infer_us: f64,
+}
+
+/// Median seconds of one PPO update at the paper's size, and median µs of one inference.
+pub fn ppo_figures(threads: usize) -> (f64, f64) {
+    use crate::nn::{Activation, Adam};
+    use crate::ppo::{ActorCritic, PpoConfig, Rollout, update};
+    let cfg = PpoConfig::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let mut ac = ActorCritic::new(60, 16, &cfg.hidden, Activation::Elu, 1.0, &mut rng);
+    let mut buf = Rollout::new(32, 1024, 60, 16);
+    let mut r = || rng.random_range(-1.0f32..1.0);
+    for v in buf
+        .obs
+        .iter_mut()
+        .chain(buf.actions.iter_mut())
+        .chain(buf.means.iter_mut())
+    {
+        *v = r();
+    }
+    for i in 0..buf.len() {
+        buf.values[i] = r();
+        buf.returns[i] = r();
+        buf.advantages[i] = r();
+        buf.log_probs[i] = -20.0 + r();
+    }
+    buf.collect_std = vec![1.0; 16];
+    let mut opt = Adam::new(cfg.learning_rate as f32, &ac.param_sizes());
+    let pool = parallel::pinned_pool(threads);
+    let par = faer::Par::rayon(pool.current_num_threads());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let times = (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            pool.install(|| update(&mut ac, &mut opt, &buf, &cfg, &mut rng, par));
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let update_s = median(times);
+    let mut s = crate::ppo::actor_critic::ActScratch::default();
+    let obs: Vec<f32> = (0..60).map(|k| (k as f32 * 0.37).sin()).collect();
+    for _ in 0..200 {
+        ac.act_mean(&obs, &mut s);
+    }
+    let infer = (0..2000)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(ac.act_mean(std::hint::black_box(&obs), &mut s));
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    (update_s, median(infer))
 }
 
 /// Environments in the `env_steps_per_s` figure.
@@ -164,6 +220,7 @@ pub fn run(model: &RobotModel, full: &Config) -> BenchReport {
         ..full.clone()
     };
     let (env_rate, non_physics) = env_steps(model, &env_cfg);
+    let (ppo_update_s, policy_infer_us) = ppo_figures(0);
     BenchReport {
         physics_step_us: trot_us,
         physics_step_us_stand: stand_us,
@@ -176,5 +233,7 @@ pub fn run(model: &RobotModel, full: &Config) -> BenchReport {
         env_steps_per_s: env_rate,
         env_non_physics_fraction: non_physics,
         env_count: ENV_COUNT,
+        ppo_update_s,
+        policy_infer_us,
     }
 }

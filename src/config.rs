@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::action::ActionMode;
 use crate::error::Error;
+use crate::ppo::PpoConfig;
 
 /// Physics and actuators (SPEC.md §2–3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -219,13 +220,14 @@ impl TerrainConfig {
     }
 }
 
-/// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[sim]`.
+/// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[ppo]`, `[sim]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     pub env: EnvConfig,
     pub reward: RewardConfig,
     pub curriculum: CurriculumConfig,
+    pub ppo: PpoConfig,
     pub sim: SimConfig,
 }
 
@@ -634,6 +636,50 @@ impl Config {
         }
         check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
         check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
+        let p = &self.ppo;
+        check_range(file, "ppo.num_steps", p.num_steps as f64, 1.0, 10000.0)?;
+        check_range(
+            file,
+            "ppo.learning_epochs",
+            p.learning_epochs as f64,
+            1.0,
+            100.0,
+        )?;
+        let samples = (p.num_steps * e.num_envs) as f64;
+        check_range(
+            file,
+            "ppo.num_minibatches",
+            p.num_minibatches as f64,
+            1.0,
+            samples,
+        )?;
+        check_range(file, "ppo.clip", p.clip, 0.0, 1.0)?;
+        check_range(file, "ppo.entropy_coef", p.entropy_coef, 0.0, 1.0)?;
+        check_range(file, "ppo.value_coef", p.value_coef, 0.0, 100.0)?;
+        check_range(file, "ppo.learning_rate", p.learning_rate, 1e-7, 1.0)?;
+        check_range(file, "ppo.desired_kl", p.desired_kl, 0.0, 10.0)?;
+        check_range(file, "ppo.max_grad_norm", p.max_grad_norm, 1e-6, 1e6)?;
+        check_range(file, "ppo.gamma", p.gamma, 0.0, 1.0)?;
+        check_range(file, "ppo.lambda", p.lambda, 0.0, 1.0)?;
+        check_range(file, "ppo.init_std", p.init_std, 1e-4, 10.0)?;
+        if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: format!(
+                    "ppo.hidden = {:?}: one or more layer sizes in 1 ..= 8192",
+                    p.hidden
+                ),
+            });
+        }
+        if p.activation != "elu" && p.activation != "tanh" {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: format!(
+                    "ppo.activation = {:?}: allowed \"elu\", \"tanh\"",
+                    p.activation
+                ),
+            });
+        }
         self.sim.validate(file)
     }
 }

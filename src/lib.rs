@@ -20,6 +20,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod nn;
+pub mod ppo;
 pub mod rhythm;
 pub mod robot;
 pub mod scenario;

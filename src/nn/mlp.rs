@@ -19,32 +19,27 @@ pub enum Activation {
 }
 
 impl Activation {
-    #[inline]
-    fn f<T: Scalar>(self, x: T) -> T {
+    /// y = f(x) elementwise.
+    fn apply<T: Scalar>(self, x: &[T], y: &mut [T]) {
         match self {
-            Activation::Elu => {
-                if x > T::zero() {
-                    x
-                } else {
-                    x.exp_m1()
+            Activation::Elu => T::elu_slice(x, y),
+            Activation::Tanh => {
+                for (y, &x) in y.iter_mut().zip(x) {
+                    *y = x.tanh();
                 }
             }
-            Activation::Tanh => x.tanh(),
         }
     }
 
-    /// Derivative from the output y = f(x) (and x for ELU's branch).
-    #[inline]
-    fn df<T: Scalar>(self, x: T, y: T) -> T {
+    /// d ← d·f'(x) given x and y = f(x).
+    fn backward<T: Scalar>(self, x: &[T], y: &[T], d: &mut [T]) {
         match self {
-            Activation::Elu => {
-                if x > T::zero() {
-                    T::one()
-                } else {
-                    y + T::one()
+            Activation::Elu => T::elu_backward_slice(x, y, d),
+            Activation::Tanh => {
+                for (d, &y) in d.iter_mut().zip(y) {
+                    *d *= T::one() - y * y;
                 }
             }
-            Activation::Tanh => T::one() - y * y,
         }
     }
 
@@ -110,6 +105,40 @@ pub struct MlpCache<T> {
     /// Scratch for the backward pass.
     delta: Vec<T>,
     delta_next: Vec<T>,
+}
+
+/// Elements per parallel chunk of the elementwise loops.
+const CHUNK: usize = 1 << 15;
+
+/// Runs `f` over matching chunks of `x` and `y`, in parallel when `par` asks for it.
+fn for_chunks<T: Scalar>(par: Par, x: &[T], y: &mut [T], f: impl Fn(&[T], &mut [T]) + Sync) {
+    use rayon::prelude::*;
+    if matches!(par, Par::Rayon(_)) && x.len() > CHUNK {
+        x.par_chunks(CHUNK)
+            .zip(y.par_chunks_mut(CHUNK))
+            .for_each(|(x, y)| f(x, y));
+    } else {
+        f(x, y);
+    }
+}
+
+/// The same over three slices, the third written.
+fn for_chunks3<T: Scalar>(
+    par: Par,
+    a: &[T],
+    b: &[T],
+    y: &mut [T],
+    f: impl Fn(&[T], &[T], &mut [T]) + Sync,
+) {
+    use rayon::prelude::*;
+    if matches!(par, Par::Rayon(_)) && a.len() > CHUNK {
+        a.par_chunks(CHUNK)
+            .zip(b.par_chunks(CHUNK))
+            .zip(y.par_chunks_mut(CHUNK))
+            .for_each(|((a, b), y)| f(a, b, y));
+    } else {
+        f(a, b, y);
+    }
 }
 
 fn gemm<T: Scalar>(dst: MatMut<'_, T>, acc: Accum, a: MatRef<'_, T>, b: MatRef<'_, T>, par: Par) {
@@ -183,19 +212,23 @@ impl<T: Scalar> Mlp<T> {
             for c in 0..batch {
                 y[c * l.n_out..(c + 1) * l.n_out].copy_from_slice(&l.b);
             }
-            gemm(
-                MatMut::from_column_major_slice_mut(&mut y, l.n_out, batch),
-                Accum::Add,
-                l.w_ref(),
-                MatRef::from_column_major_slice(&cache.inputs[k], l.n_in, batch),
-                par,
-            );
+            if batch == 1 {
+                T::gemv_acc(&l.w, &cache.inputs[k], &mut y);
+            } else {
+                gemm(
+                    MatMut::from_column_major_slice_mut(&mut y, l.n_out, batch),
+                    Accum::Add,
+                    l.w_ref(),
+                    MatRef::from_column_major_slice(&cache.inputs[k], l.n_in, batch),
+                    par,
+                );
+            }
             if last {
                 cache.out = y;
             } else {
                 let next = &mut cache.inputs[k + 1];
-                next.clear();
-                next.extend(y.iter().map(|&v| self.activation.f(v)));
+                next.resize(y.len(), T::zero());
+                for_chunks(par, &y, next, |x, out| self.activation.apply(x, out));
                 cache.pre[k] = y;
             }
         }
@@ -250,9 +283,10 @@ impl<T: Scalar> Mlp<T> {
             );
             if k > 0 {
                 let (pre, post) = (&cache.pre[k - 1], &cache.inputs[k]);
-                for ((dv, &x), &y) in delta_next.iter_mut().zip(pre).zip(post) {
-                    *dv *= self.activation.df(x, y);
-                }
+                let act = self.activation;
+                for_chunks3(par, pre, post, &mut delta_next, |pre, post, d| {
+                    act.backward(pre, post, d)
+                });
             }
             std::mem::swap(&mut delta, &mut delta_next);
         }

@@ -1,0 +1,12 @@
+//! PPO as the paper configures it (SPEC.md §5): networks, rollout storage with GAE,
+//! collection from any vectorised environment, the update.
+
+pub mod actor_critic;
+pub mod collect;
+pub mod rollout;
+pub mod update;
+
+pub use actor_critic::ActorCritic;
+pub use collect::{Environment, Transition, collect};
+pub use rollout::Rollout;
+pub use update::{PpoConfig, UpdateStats, update};

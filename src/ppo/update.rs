@@ -1,0 +1,281 @@
+//! The PPO update (SPEC.md §5, rsl_rl's algorithm): clipped surrogate, clipped value loss,
+//! entropy bonus, global gradient-norm clipping, Adam, learning rate adapted to a KL target.
+
+use faer::Par;
+use rand::Rng;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use super::actor_critic::ActorCritic;
+use super::rollout::Rollout;
+use crate::nn::{Adam, MlpCache, MlpGrad, global_norm};
+
+/// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Policy steps per environment per iteration (the paper: 32).
+    pub num_steps: usize,
+    pub learning_epochs: usize,
+    pub num_minibatches: usize,
+    pub clip: f64,
+    pub entropy_coef: f64,
+    pub value_coef: f64,
+    pub learning_rate: f64,
+    /// Adapt the learning rate to this KL per minibatch (0 = fixed rate).
+    pub desired_kl: f64,
+    pub max_grad_norm: f64,
+    pub gamma: f64,
+    pub lambda: f64,
+    pub hidden: Vec<usize>,
+    /// "elu" or "tanh".
+    pub activation: String,
+    pub init_std: f64,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        PpoConfig {
+            num_steps: 32,
+            learning_epochs: 5,
+            num_minibatches: 4,
+            clip: 0.2,
+            entropy_coef: 0.0025,
+            value_coef: 1.0,
+            learning_rate: 3.5e-4,
+            desired_kl: 0.015,
+            max_grad_norm: 1.0,
+            gamma: 0.992,
+            lambda: 0.95,
+            hidden: vec![256, 256],
+            activation: "elu".into(),
+            init_std: 1.0,
+        }
+    }
+}
+
+/// Bounds of the adaptive learning rate (rsl_rl's).
+pub const LR_MIN: f32 = 1e-5;
+pub const LR_MAX: f32 = 1e-2;
+
+/// Means over the update's minibatches.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct UpdateStats {
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub kl: f64,
+    pub clip_fraction: f64,
+    pub learning_rate: f64,
+    pub grad_norm: f64,
+}
+
+/// Buffers reused across minibatches.
+#[derive(Default)]
+pub struct UpdateScratch {
+    obs: Vec<f32>,
+    actor: MlpCache<f32>,
+    critic: MlpCache<f32>,
+    d_mean: Vec<f32>,
+    d_value: Vec<f32>,
+}
+
+/// Gradients of the PPO loss, shaped like [`ActorCritic::params`].
+#[derive(Clone, Debug)]
+pub struct Grads {
+    pub actor: MlpGrad<f32>,
+    pub log_std: Vec<f32>,
+    pub critic: MlpGrad<f32>,
+}
+
+impl Grads {
+    pub fn new(ac: &ActorCritic) -> Self {
+        Grads {
+            actor: ac.actor.zero_grad(),
+            log_std: vec![0.0; ac.act_dim()],
+            critic: ac.critic.zero_grad(),
+        }
+    }
+
+    /// Buffers in the order of [`ActorCritic::params`].
+    pub fn bufs_mut(&mut self) -> Vec<&mut [f32]> {
+        let mut b = self.actor.bufs_mut();
+        b.push(&mut self.log_std);
+        b.extend(self.critic.bufs_mut());
+        b
+    }
+
+    pub fn bufs(&self) -> Vec<&[f32]> {
+        let mut b = self.actor.bufs();
+        b.push(&self.log_std);
+        b.extend(self.critic.bufs());
+        b
+    }
+}
+
+/// The loss of one minibatch, in parts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MinibatchLoss {
+    /// −mean(min(r·Â, clip(r)·Â)), Â normalised over the minibatch.
+    pub policy: f64,
+    /// mean(max((V − R)², (V_old + clip(V − V_old) − R)²)).
+    pub value: f64,
+    pub entropy: f64,
+    /// Mean KL(π_old ‖ π) over the minibatch.
+    pub kl: f64,
+    pub clip_fraction: f64,
+    /// policy + value_coef·value − entropy_coef·entropy: what the gradients are of.
+    pub total: f64,
+}
+
+/// Loss and gradients (written into `g`, not accumulated) of the samples `idx` of `buf`.
+pub fn minibatch_loss_and_grad(
+    ac: &ActorCritic,
+    buf: &Rollout,
+    idx: &[usize],
+    cfg: &PpoConfig,
+    s: &mut UpdateScratch,
+    g: &mut Grads,
+    par: Par,
+) -> MinibatchLoss {
+    let (od, ad, mb) = (buf.obs_dim, buf.act_dim, idx.len());
+    let clip = cfg.clip as f32;
+    s.obs.resize(mb * od, 0.0);
+    for (c, &i) in idx.iter().enumerate() {
+        s.obs[c * od..(c + 1) * od].copy_from_slice(&buf.obs[i * od..(i + 1) * od]);
+    }
+    ac.actor.forward(&s.obs, mb, &mut s.actor, par);
+    ac.critic.forward(&s.obs, mb, &mut s.critic, par);
+    let adv: Vec<f32> = idx.iter().map(|&i| buf.advantages[i]).collect();
+    let mean_a = adv.iter().sum::<f32>() / mb as f32;
+    let std_a = (adv.iter().map(|a| (a - mean_a).powi(2)).sum::<f32>() / mb as f32).sqrt();
+    let inv_b = 1.0 / mb as f32;
+    let vc = cfg.value_coef as f32;
+    s.d_mean.clear();
+    s.d_mean.resize(mb * ad, 0.0);
+    s.d_value.clear();
+    s.d_value.resize(mb, 0.0);
+    g.log_std.iter_mut().for_each(|v| *v = 0.0);
+    let std_new: Vec<f32> = ac.head.log_std.iter().map(|l| l.exp()).collect();
+    let (mut pl, mut vl, mut kl, mut clipped) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for (c, &i) in idx.iter().enumerate() {
+        let mean = &s.actor.out[c * ad..(c + 1) * ad];
+        let a = &buf.actions[i * ad..(i + 1) * ad];
+        let logp = ac.head.log_prob(mean, a);
+        let ratio = (logp - buf.log_probs[i]).exp();
+        let an = (adv[c] - mean_a) / (std_a + 1e-8);
+        let unclipped = ratio * an;
+        let clipped_obj = ratio.clamp(1.0 - clip, 1.0 + clip) * an;
+        pl -= unclipped.min(clipped_obj) as f64;
+        clipped += usize::from((ratio - 1.0).abs() > clip);
+        // d(−min)/d log π = −Â·r where the unclipped branch is the minimum, else 0.
+        if unclipped <= clipped_obj {
+            let d_logp = -an * ratio * inv_b;
+            ac.head.log_prob_grad(
+                mean,
+                a,
+                d_logp,
+                &mut s.d_mean[c * ad..(c + 1) * ad],
+                &mut g.log_std,
+            );
+        }
+        let v = s.critic.out[c];
+        let (v_old, ret) = (buf.values[i], buf.returns[i]);
+        let v_clip = v_old + (v - v_old).clamp(-clip, clip);
+        let (e1, e2) = ((v - ret).powi(2), (v_clip - ret).powi(2));
+        if e1 >= e2 {
+            vl += e1 as f64;
+            s.d_value[c] = vc * 2.0 * (v - ret) * inv_b;
+        } else {
+            vl += e2 as f64;
+            let inside = if (v - v_old).abs() < clip { 1.0 } else { 0.0 };
+            s.d_value[c] = vc * 2.0 * (v_clip - ret) * inside * inv_b;
+        }
+        // KL of the two diagonal Gaussians; σ_old is the σ the rollout was collected with.
+        let old_mean = &buf.means[i * ad..(i + 1) * ad];
+        let mut k = 0.0f32;
+        for d in 0..ad {
+            let (so, sn) = (buf.collect_std[d], std_new[d]);
+            k += (sn / so).ln() + (so * so + (old_mean[d] - mean[d]).powi(2)) / (2.0 * sn * sn)
+                - 0.5;
+        }
+        kl += k as f64;
+    }
+    // Entropy bonus −c_e·H with ∂H/∂log σ = 1.
+    let ce = cfg.entropy_coef as f32;
+    g.log_std.iter_mut().for_each(|v| *v -= ce);
+    g.actor.zero();
+    g.critic.zero();
+    ac.actor
+        .backward(&mut s.actor, &s.d_mean, &mut g.actor, None, par);
+    ac.critic
+        .backward(&mut s.critic, &s.d_value, &mut g.critic, None, par);
+    let entropy = ac.head.entropy() as f64;
+    let (policy, value) = (pl / mb as f64, vl / mb as f64);
+    MinibatchLoss {
+        policy,
+        value,
+        entropy,
+        kl: kl / mb as f64,
+        clip_fraction: clipped as f64 / mb as f64,
+        total: policy + cfg.value_coef * value - cfg.entropy_coef * entropy,
+    }
+}
+
+/// One PPO update over `buf`: `learning_epochs` passes of `num_minibatches` shuffled
+/// minibatches; the optimiser's learning rate is adapted in place.
+pub fn update(
+    ac: &mut ActorCritic,
+    opt: &mut Adam<f32>,
+    buf: &Rollout,
+    cfg: &PpoConfig,
+    rng: &mut impl Rng,
+    par: Par,
+) -> UpdateStats {
+    let n = buf.len();
+    let mb = n / cfg.num_minibatches.max(1);
+    assert!(mb > 0, "fewer samples than minibatches");
+    let mut g = Grads::new(ac);
+    let mut s = UpdateScratch::default();
+    let mut stats = UpdateStats::default();
+    let mut count = 0usize;
+    let mut order: Vec<usize> = (0..n).collect();
+    for _ in 0..cfg.learning_epochs {
+        order.shuffle(rng);
+        for chunk in order.chunks_exact(mb) {
+            let loss = minibatch_loss_and_grad(ac, buf, chunk, cfg, &mut s, &mut g, par);
+            if cfg.desired_kl > 0.0 {
+                if loss.kl > 2.0 * cfg.desired_kl {
+                    opt.lr = (opt.lr / 1.5).max(LR_MIN);
+                } else if loss.kl < cfg.desired_kl / 2.0 {
+                    opt.lr = (opt.lr * 1.5).min(LR_MAX);
+                }
+            }
+            let norm = global_norm(&g.bufs());
+            let max = cfg.max_grad_norm as f32;
+            if norm > max {
+                let k = max / (norm + 1e-6);
+                for b in g.bufs_mut() {
+                    b.iter_mut().for_each(|v| *v *= k);
+                }
+            }
+            opt.step(&mut ac.params_mut(), &g.bufs());
+            stats.policy_loss += loss.policy;
+            stats.value_loss += loss.value;
+            stats.entropy += loss.entropy;
+            stats.kl += loss.kl;
+            stats.clip_fraction += loss.clip_fraction;
+            stats.grad_norm += norm as f64;
+            count += 1;
+        }
+    }
+    let c = count.max(1) as f64;
+    stats.policy_loss /= c;
+    stats.value_loss /= c;
+    stats.entropy /= c;
+    stats.kl /= c;
+    stats.clip_fraction /= c;
+    stats.grad_norm /= c;
+    stats.learning_rate = opt.lr as f64;
+    stats
+}

@@ -1,0 +1,203 @@
+#![allow(clippy::needless_range_loop)] // parameter-indexed finite differences
+//! PPO: the loss gradient against finite differences, and learning a small
+//! continuous-control task (a point mass driven to the origin) within seconds.
+
+use faer::Par;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rhyloc::nn::{Activation, Adam};
+use rhyloc::ppo::update::{Grads, UpdateScratch, minibatch_loss_and_grad};
+use rhyloc::ppo::{ActorCritic, Environment, PpoConfig, Rollout, Transition, collect, update};
+
+#[test]
+fn ppo_loss_gradient_matches_finite_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut ac = ActorCritic::new(3, 2, &[8], Activation::Elu, 0.6, &mut rng);
+    let n = 16;
+    let mut buf = Rollout::new(n, 1, 3, 2);
+    for v in buf
+        .obs
+        .iter_mut()
+        .chain(buf.actions.iter_mut())
+        .chain(buf.means.iter_mut())
+    {
+        *v = rng.random_range(-1.0..1.0);
+    }
+    buf.collect_std = vec![0.6, 0.6];
+    for i in 0..n {
+        // Old log-probs near the current ones, so that ratios sit inside the clip range
+        // (the loss is smooth there).
+        let mean = &buf.means[i * 2..i * 2 + 2];
+        buf.log_probs[i] =
+            ac.head.log_prob(mean, &buf.actions[i * 2..i * 2 + 2]) + rng.random_range(-0.05..0.05);
+        buf.values[i] = rng.random_range(-1.0..1.0);
+        buf.returns[i] = buf.values[i] + rng.random_range(-0.1..0.1);
+        buf.advantages[i] = rng.random_range(-1.0..1.0);
+    }
+    let cfg = PpoConfig {
+        clip: 10.0, // no clipping: a smooth loss for differencing
+        value_coef: 0.7,
+        entropy_coef: 0.01,
+        ..PpoConfig::default()
+    };
+    let idx: Vec<usize> = (0..n).collect();
+    let mut s = UpdateScratch::default();
+    let mut g = Grads::new(&ac);
+    minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, &mut s, &mut g, Par::Seq);
+    let analytic: Vec<Vec<f32>> = g.bufs().iter().map(|b| b.to_vec()).collect();
+    let h = 1e-2f32;
+    let mut checked = 0;
+    for (k, grad) in analytic.iter().enumerate() {
+        for i in 0..grad.len() {
+            let orig = ac.params()[k][i];
+            let mut eval = |v: f32| {
+                ac.params_mut()[k][i] = v;
+                let mut g2 = Grads::new(&ac);
+                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, &mut s, &mut g2, Par::Seq).total
+            };
+            let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
+            ac.params_mut()[k][i] = orig;
+            let a = grad[i] as f64;
+            assert!(
+                (a - fd).abs() <= 2e-3 + 2e-2 * fd.abs(),
+                "buffer {k} entry {i}: analytic {a}, finite difference {fd}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
+}
+
+/// A 1-D point mass: state (x, v), action a ∈ [−1, 1] accelerates it; reward −x² per step;
+/// episodes of 50 steps from x ~ U(−1, 1), v = 0.
+struct PointMass {
+    x: Vec<f32>,
+    v: Vec<f32>,
+    t: Vec<u32>,
+    obs: Vec<f32>,
+    rng: ChaCha8Rng,
+    returns: Vec<f32>,
+    finished: Vec<f32>,
+}
+
+const DT: f32 = 0.1;
+const HORIZON: u32 = 50;
+
+impl PointMass {
+    fn new(n: usize, seed: u64) -> Self {
+        let mut p = PointMass {
+            x: vec![0.0; n],
+            v: vec![0.0; n],
+            t: vec![0; n],
+            obs: vec![0.0; 2 * n],
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            returns: vec![0.0; n],
+            finished: Vec::new(),
+        };
+        for i in 0..n {
+            p.reset(i);
+        }
+        p
+    }
+    fn reset(&mut self, i: usize) {
+        self.x[i] = self.rng.random_range(-1.0..1.0);
+        self.v[i] = 0.0;
+        self.t[i] = 0;
+        self.returns[i] = 0.0;
+        self.obs[2 * i] = self.x[i];
+        self.obs[2 * i + 1] = self.v[i];
+    }
+}
+
+impl Environment for PointMass {
+    fn num_envs(&self) -> usize {
+        self.x.len()
+    }
+    fn obs_dim(&self) -> usize {
+        2
+    }
+    fn act_dim(&self) -> usize {
+        1
+    }
+    fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+    fn step(&mut self, actions: &[f32]) -> Vec<Transition> {
+        (0..self.x.len())
+            .map(|i| {
+                self.v[i] += actions[i].clamp(-1.0, 1.0) * DT;
+                self.x[i] += self.v[i] * DT;
+                self.t[i] += 1;
+                let reward = -self.x[i] * self.x[i];
+                self.returns[i] += reward;
+                self.obs[2 * i] = self.x[i];
+                self.obs[2 * i + 1] = self.v[i];
+                let timed_out = self.t[i] >= HORIZON;
+                if timed_out {
+                    self.finished.push(self.returns[i]);
+                    self.reset(i);
+                }
+                Transition {
+                    reward,
+                    terminated: false,
+                    timed_out,
+                }
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn ppo_learns_to_bring_a_point_mass_to_rest_at_the_origin() {
+    let mut env = PointMass::new(64, 1);
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let cfg = PpoConfig {
+        num_steps: 32,
+        hidden: vec![32, 32],
+        init_std: 0.5,
+        learning_rate: 1e-3,
+        gamma: 0.98,
+        ..PpoConfig::default()
+    };
+    let mut ac = ActorCritic::new(2, 1, &cfg.hidden, Activation::Elu, cfg.init_std, &mut rng);
+    let mut opt = Adam::new(cfg.learning_rate as f32, &ac.param_sizes());
+    let mut buf = Rollout::new(cfg.num_steps, 64, 2, 1);
+    // Doing nothing scores −Σ x0² = −50·E[x0²] ≈ −16.7 per episode.
+    let mut early = Vec::new();
+    for it in 0..60 {
+        collect(
+            &mut env,
+            &mut ac,
+            &mut buf,
+            cfg.gamma as f32,
+            cfg.lambda as f32,
+            &mut rng,
+            Par::Seq,
+            |_, _| {},
+        );
+        let stats = update(&mut ac, &mut opt, &buf, &cfg, &mut rng, Par::Seq);
+        assert!(stats.policy_loss.is_finite() && stats.value_loss.is_finite());
+        if it == 2 {
+            early = std::mem::take(&mut env.finished);
+        }
+        if it == 49 {
+            env.finished.clear();
+        }
+    }
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    let (before, after) = (mean(&early), mean(&env.finished));
+    eprintln!("point mass: mean return {before:.2} early, {after:.2} after 60 iterations");
+    assert!(
+        env.finished.len() >= 64,
+        "episodes finished: {}",
+        env.finished.len()
+    );
+    assert!(
+        after > -4.0,
+        "mean return after training {after} (early {before})"
+    );
+    assert!(
+        after > before + 5.0,
+        "learned too little: {before} → {after}"
+    );
+}
