@@ -637,6 +637,14 @@ impl Config {
         check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
         check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
         let p = &self.ppo;
+        check_range(file, "ppo.iterations", p.iterations as f64, 1.0, 1e7)?;
+        check_range(
+            file,
+            "ppo.checkpoint_every",
+            p.checkpoint_every as f64,
+            1.0,
+            1e7,
+        )?;
         check_range(file, "ppo.num_steps", p.num_steps as f64, 1.0, 10000.0)?;
         check_range(
             file,

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use rhyloc::config::{Config, SimConfig, TerrainKind};
+use rhyloc::ppo::trainer::{self, Start, TrainOptions};
 use rhyloc::scenario::{Gait, Scenario};
 use rhyloc::{Error, bench, robot, scenario};
 
@@ -52,6 +53,30 @@ enum Command {
         /// Print one JSON object instead of text
         #[arg(long)]
         json: bool,
+    },
+    /// Train a policy with PPO.
+    Train {
+        /// Configuration file (configs/*.toml); not with --resume, which uses the checkpoint's
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        config: Option<PathBuf>,
+        /// Output folder: metrics.csv, tracking.csv, checkpoints/, last.safetensors
+        #[arg(long, default_value = "runs/latest")]
+        out: PathBuf,
+        /// Seed (overrides env.seed; fresh runs only)
+        #[arg(long, conflicts_with = "resume")]
+        seed: Option<u64>,
+        /// Total iterations of the run (overrides ppo.iterations)
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Continue from a checkpoint
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// No progress bar
+        #[arg(long)]
+        quiet: bool,
     },
     /// Measure simulator speed on this machine.
     Bench {
@@ -121,6 +146,41 @@ fn run(cli: Cli) -> Result<(), Error> {
             let report = scenario::run(&model, &sim_config(solver_iterations)?, &sc)?;
             print(&report, json);
         }
+        Command::Train {
+            config,
+            out,
+            seed,
+            iterations,
+            resume,
+            urdf,
+            quiet,
+        } => {
+            if iterations == Some(0) {
+                return Err(Error::invalid("--iterations", "must be at least 1"));
+            }
+            let start = match (config, resume) {
+                (Some(c), None) => Start::Fresh(Box::new(Config::load(&c)?)),
+                (None, Some(r)) => Start::Resume(r),
+                _ => unreachable!("clap enforces exactly one of --config and --resume"),
+            };
+            let model = load_robot(urdf)?;
+            let opts = TrainOptions {
+                out_dir: out,
+                iterations,
+                seed,
+                progress: !quiet,
+            };
+            let s = trainer::train(start, &opts, &model)?;
+            eprintln!(
+                "rhyloc: {} after {} iterations: checkpoint {} (e_vx {:.3} m/s, e_wz {:.3} rad/s, {:.0} samples/s)",
+                if s.interrupted { "interrupted" } else { "done" },
+                s.iterations,
+                s.checkpoint.display(),
+                s.tracking.e_vx,
+                s.tracking.e_wz,
+                s.samples_per_s
+            );
+        }
         Command::Bench {
             urdf,
             solver_iterations,
@@ -148,9 +208,14 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             // One line, like every other error; `--help` has the rest.
+            // clap's first paragraph, joined into one line.
             let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!("rhyloc: {first} (see --help)");
+            let first: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.is_empty())
+                .collect();
+            eprintln!("rhyloc: {} (see --help)", first.join(" "));
             return ExitCode::from(2);
         }
     };

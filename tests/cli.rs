@@ -95,3 +95,96 @@ fn a_urdf_missing_a_leg_joint_is_named() {
 fn an_unknown_terrain_is_refused() {
     fails_with(&["sim", "--terrain", "moon"], "unknown terrain 'moon'");
 }
+
+#[test]
+fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-train-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.to_str().unwrap();
+    let out = rhyloc(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--iterations",
+        "3",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows = |f: &str| {
+        std::fs::read_to_string(dir.join(f))
+            .unwrap()
+            .lines()
+            .count()
+            - 1
+    };
+    assert_eq!(rows("metrics.csv"), 3);
+    assert_eq!(rows("tracking.csv"), 1);
+    assert!(dir.join("checkpoints/iter_000003.safetensors").exists());
+    let header = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    for col in [
+        "reward_rg_phase",
+        "policy_loss",
+        "kl",
+        "learning_rate",
+        "action_std",
+        "k_c",
+        "samples_per_s",
+    ] {
+        assert!(
+            header.lines().next().unwrap().split(',').any(|c| c == col),
+            "column {col}"
+        );
+    }
+    let last = dir.join("last.safetensors");
+    let out = rhyloc(&[
+        "train",
+        "--resume",
+        last.to_str().unwrap(),
+        "--iterations",
+        "4",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(rows("metrics.csv"), 4);
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(
+        text.lines().nth(4).unwrap().starts_with("4,8192,"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn train_refuses_bad_input_in_one_line() {
+    fails_with(
+        &["train", "--config", "configs/nope.toml"],
+        "configs/nope.toml: cannot read config",
+    );
+    fails_with(
+        &["train", "--resume", "nope.safetensors"],
+        "nope.safetensors: cannot read checkpoint",
+    );
+    fails_with(
+        &[
+            "train",
+            "--config",
+            "configs/quick.toml",
+            "--iterations",
+            "0",
+        ],
+        "--iterations: must be at least 1",
+    );
+    fails_with(&["train"], "--config");
+}

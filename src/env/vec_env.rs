@@ -164,6 +164,11 @@ impl VecEnv {
         self.slots.iter().map(|s| s.last).collect()
     }
 
+    /// The step results of the last step, one per environment.
+    pub fn last_results(&self) -> impl Iterator<Item = &StepResult> {
+        self.slots.iter().map(|s| &s.last)
+    }
+
     /// Episodes that ended in the last step.
     pub fn finished(&self) -> impl Iterator<Item = &Episode> {
         self.slots.iter().filter_map(|s| s.finished.as_ref())

@@ -2,8 +2,11 @@
 //! collection from any vectorised environment, the update.
 
 pub mod actor_critic;
+pub mod checkpoint;
 pub mod collect;
 pub mod rollout;
+pub mod tracking;
+pub mod trainer;
 pub mod update;
 
 pub use actor_critic::ActorCritic;

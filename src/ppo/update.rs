@@ -14,6 +14,10 @@ use crate::nn::{Adam, MlpCache, MlpGrad, global_norm};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PpoConfig {
+    /// Training iterations of a run (Table II: 3000).
+    pub iterations: usize,
+    /// Write a checkpoint and measure tracking errors every this many iterations.
+    pub checkpoint_every: usize,
     /// Policy steps per environment per iteration (the paper: 32).
     pub num_steps: usize,
     pub learning_epochs: usize,
@@ -36,6 +40,8 @@ pub struct PpoConfig {
 impl Default for PpoConfig {
     fn default() -> Self {
         PpoConfig {
+            iterations: 3000,
+            checkpoint_every: 50,
             num_steps: 32,
             learning_epochs: 5,
             num_minibatches: 4,

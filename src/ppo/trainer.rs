@@ -1,0 +1,407 @@
+//! The training loop, CleanRL-style and readable top to bottom: collect → update → log,
+//! with checkpoints, tracking errors, resume, Ctrl-C and a NaN guard.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use faer::Par;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::checkpoint::{Checkpoint, TrainState, write_atomic};
+use super::tracking::{self, Tracking};
+use super::{ActorCritic, Rollout, collect, update};
+use crate::config::Config;
+use crate::env::curriculum::Curriculum;
+use crate::env::reward::{NUM_TERMS, TERM_NAMES};
+use crate::env::vec_env::VecEnv;
+use crate::error::Error;
+use crate::nn::{Activation, Adam};
+use crate::robot::RobotModel;
+use crate::sim::parallel;
+
+/// Where a run starts from.
+pub enum Start {
+    Fresh(Box<Config>),
+    Resume(PathBuf),
+}
+
+#[derive(Clone, Debug)]
+pub struct TrainOptions {
+    pub out_dir: PathBuf,
+    /// Total iterations of the run (overrides `ppo.iterations`).
+    pub iterations: Option<usize>,
+    /// Overrides `env.seed` (fresh runs only).
+    pub seed: Option<u64>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TrainSummary {
+    pub iterations: usize,
+    pub checkpoint: PathBuf,
+    pub interrupted: bool,
+    pub tracking: Tracking,
+    pub samples_per_s: f64,
+}
+
+/// Set by Ctrl-C: the current iteration finishes, a checkpoint is written, training stops.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Seed stream of the trainer's own random numbers (environments use streams 0..N).
+const TRAINER_STREAM: u64 = 1 << 40;
+
+fn metrics_header() -> String {
+    let mut h = vec![
+        "iteration",
+        "env_steps",
+        "wall_s",
+        "samples_per_s",
+        "collect_s",
+        "update_s",
+        "mean_reward",
+        "episodes",
+        "mean_return",
+        "mean_episode_length",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect::<Vec<_>>();
+    h.extend(TERM_NAMES.iter().map(|t| format!("reward_{t}")));
+    h.extend(
+        [
+            "policy_loss",
+            "value_loss",
+            "entropy",
+            "kl",
+            "clip_fraction",
+            "grad_norm",
+            "learning_rate",
+            "action_std",
+            "k_c",
+        ]
+        .map(String::from),
+    );
+    h.join(",")
+}
+
+fn io_err(path: &Path, what: &str) -> impl FnOnce(std::io::Error) -> Error {
+    let path = path.display().to_string();
+    let what = what.to_string();
+    move |e| Error::Io {
+        path,
+        what,
+        source: e,
+    }
+}
+
+/// Keeps the header and rows 1..=`iteration` of a metrics file (a resumed run rewrites
+/// what came after its checkpoint).
+fn truncate_csv(path: &Path, iteration: usize) -> Result<(), Error> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| {
+            *i == 0
+                || l.split(',')
+                    .next()
+                    .and_then(|v| v.parse::<usize>().ok())
+                    .is_some_and(|it| it <= iteration)
+        })
+        .map(|(_, l)| l)
+        .collect();
+    write_atomic(path, (kept.join("\n") + "\n").as_bytes())
+}
+
+fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
+    let new = !path.exists();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(io_err(path, "cannot open"))?;
+    if new {
+        writeln!(f, "{header}").map_err(io_err(path, "cannot write"))?;
+    }
+    writeln!(f, "{row}").map_err(io_err(path, "cannot write"))
+}
+
+/// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
+pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
+    let (cfg, mut ac, mut adam, mut state, resumed) = match start {
+        Start::Fresh(cfg) => {
+            let mut cfg = *cfg;
+            if let Some(s) = opts.seed {
+                cfg.env.seed = s;
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(cfg.env.seed);
+            rng.set_stream(TRAINER_STREAM);
+            let activation = if cfg.ppo.activation == "tanh" {
+                Activation::Tanh
+            } else {
+                Activation::Elu
+            };
+            let mode = cfg.env.mode;
+            let ac = ActorCritic::new(
+                mode.obs_dim(),
+                mode.act_dim(),
+                &cfg.ppo.hidden,
+                activation,
+                cfg.ppo.init_std,
+                &mut rng,
+            );
+            let adam = Adam::new(cfg.ppo.learning_rate as f32, &ac.param_sizes());
+            let state = TrainState {
+                iteration: 0,
+                env_steps: 0,
+                wall_s: 0.0,
+                k_c: cfg.curriculum.k_c0,
+                learning_rate: cfg.ppo.learning_rate as f32,
+                adam_t: 0,
+                rng_seed: rng.get_seed(),
+                rng_stream: rng.get_stream(),
+                rng_word_pos: rng.get_word_pos(),
+                normalizer_count: 0.0,
+            };
+            (cfg, ac, adam, state, false)
+        }
+        Start::Resume(path) => {
+            let ck = Checkpoint::load(&path)?;
+            (ck.config, ck.ac, ck.adam, ck.state, true)
+        }
+    };
+    let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
+    let out = &opts.out_dir;
+    std::fs::create_dir_all(out.join("checkpoints"))
+        .map_err(io_err(out, "cannot create the output folder"))?;
+    let metrics = out.join("metrics.csv");
+    let tracking_csv = out.join("tracking.csv");
+    if resumed {
+        truncate_csv(&metrics, state.iteration)?;
+        truncate_csv(&tracking_csv, state.iteration)?;
+    }
+    write_atomic(
+        &out.join("config.toml"),
+        toml::to_string(&cfg)
+            .map_err(|e| Error::invalid("config", e.to_string()))?
+            .as_bytes(),
+    )?;
+
+    let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
+    rng.set_stream(state.rng_stream);
+    rng.set_word_pos(state.rng_word_pos);
+    let mut curriculum = Curriculum::new(&cfg.curriculum);
+    curriculum.k_c = state.k_c;
+    // Environments start afresh, seeded by the run's seed and the iteration they start at.
+    let mut env_cfg = cfg.clone();
+    env_cfg.env.seed = cfg.env.seed.wrapping_add(state.iteration as u64);
+    let mut venv = VecEnv::new(&env_cfg, model);
+    venv.k_c = curriculum.k_c as f32;
+    let pool = parallel::pinned_pool(cfg.env.threads);
+    let par = Par::rayon(pool.current_num_threads());
+    let mut buf = Rollout::new(
+        cfg.ppo.num_steps,
+        venv.num_envs(),
+        venv.obs_dim(),
+        venv.act_dim(),
+    );
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    STOP.store(false, Ordering::SeqCst);
+
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} it  {msg}  ETA {eta}")
+                .expect("valid template"),
+        );
+        b.set_position(state.iteration as u64);
+        Some(b)
+    } else {
+        None
+    };
+    let header = metrics_header();
+    let mut last_tracking = Tracking::default();
+    let mut last_ckpt = out.join("last.safetensors");
+    let mut samples_per_s = 0.0;
+    let save = |ac: &ActorCritic,
+                adam: &Adam<f32>,
+                state: &TrainState,
+                rng: &ChaCha8Rng|
+     -> Result<PathBuf, Error> {
+        let mut st = state.clone();
+        st.rng_seed = rng.get_seed();
+        st.rng_stream = rng.get_stream();
+        st.rng_word_pos = rng.get_word_pos();
+        st.learning_rate = adam.lr;
+        st.adam_t = adam.t;
+        st.normalizer_count = ac.normalizer.count;
+        let ck = Checkpoint {
+            config: cfg.clone(),
+            ac: ac.clone(),
+            adam: adam.clone(),
+            state: st,
+        };
+        let path = out
+            .join("checkpoints")
+            .join(format!("iter_{:06}.safetensors", state.iteration));
+        ck.save(&path)?;
+        ck.save(&out.join("last.safetensors"))?;
+        Ok(path)
+    };
+
+    while state.iteration < total {
+        let it = state.iteration + 1;
+        let t0 = Instant::now();
+        let mut term_sums = [0.0f64; NUM_TERMS];
+        let (mut reward_sum, mut steps) = (0.0f64, 0usize);
+        let (mut ep_ret, mut ep_len, mut episodes) = (0.0f64, 0.0f64, 0usize);
+        pool.install(|| {
+            collect(
+                &mut venv,
+                &mut ac,
+                &mut buf,
+                cfg.ppo.gamma as f32,
+                cfg.ppo.lambda as f32,
+                &mut rng,
+                par,
+                |env, tr| {
+                    for r in env.last_results() {
+                        for (s, t) in term_sums.iter_mut().zip(r.terms) {
+                            *s += t as f64;
+                        }
+                    }
+                    reward_sum += tr.iter().map(|t| t.reward as f64).sum::<f64>();
+                    steps += tr.len();
+                    for e in env.finished() {
+                        ep_ret += e.ret as f64;
+                        ep_len += e.length as f64;
+                        episodes += 1;
+                    }
+                },
+            )
+        });
+        let t1 = Instant::now();
+        let stats = pool.install(|| update(&mut ac, &mut adam, &buf, &cfg.ppo, &mut rng, par));
+        let t2 = Instant::now();
+        for (name, v) in [
+            ("policy_loss", stats.policy_loss),
+            ("value_loss", stats.value_loss),
+            ("kl", stats.kl),
+            ("entropy", stats.entropy),
+        ] {
+            if !v.is_finite() {
+                return Err(nan_error(it, name, out));
+            }
+        }
+        if ac.params().iter().any(|b| b.iter().any(|v| !v.is_finite())) {
+            return Err(nan_error(it, "a network parameter", out));
+        }
+        curriculum.advance();
+        venv.k_c = curriculum.k_c as f32;
+        let collect_s = (t1 - t0).as_secs_f64();
+        let update_s = (t2 - t1).as_secs_f64();
+        state.iteration = it;
+        state.env_steps += steps as u64;
+        state.wall_s += collect_s + update_s;
+        state.k_c = curriculum.k_c;
+        samples_per_s = steps as f64 / (collect_s + update_s);
+        let n = steps.max(1) as f64;
+        let mean = |s: f64, k: usize| if k > 0 { s / k as f64 } else { f64::NAN };
+        let mut row = vec![
+            it.to_string(),
+            state.env_steps.to_string(),
+            format!("{:.3}", state.wall_s),
+            format!("{samples_per_s:.1}"),
+            format!("{collect_s:.4}"),
+            format!("{update_s:.4}"),
+            format!("{:.6}", reward_sum / n),
+            episodes.to_string(),
+            format!("{:.4}", mean(ep_ret, episodes)),
+            format!("{:.2}", mean(ep_len, episodes)),
+        ];
+        row.extend(term_sums.iter().map(|s| format!("{:.6}", s / n)));
+        let action_std =
+            ac.head.log_std.iter().map(|l| l.exp() as f64).sum::<f64>() / ac.act_dim() as f64;
+        row.extend(
+            [
+                stats.policy_loss,
+                stats.value_loss,
+                stats.entropy,
+                stats.kl,
+                stats.clip_fraction,
+                stats.grad_norm,
+                stats.learning_rate,
+                action_std,
+                curriculum.k_c,
+            ]
+            .map(|v| format!("{v:.6e}")),
+        );
+        append(&metrics, &header, &row.join(","))?;
+        let stop = STOP.load(Ordering::SeqCst);
+        if it % cfg.ppo.checkpoint_every == 0 || it == total || stop {
+            last_tracking = tracking::evaluate(&ac, &cfg, model, &pool);
+            append(
+                &tracking_csv,
+                "iteration,env_steps,wall_s,e_vx,e_wz,falls",
+                &format!(
+                    "{it},{},{:.3},{:.5},{:.5},{}",
+                    state.env_steps,
+                    state.wall_s,
+                    last_tracking.e_vx,
+                    last_tracking.e_wz,
+                    last_tracking.falls
+                ),
+            )?;
+            last_ckpt = save(&ac, &adam, &state, &rng)?;
+        }
+        if let Some(b) = &bar {
+            b.set_position(it as u64);
+            b.set_message(format!(
+                "{samples_per_s:.0} samples/s  reward/step {:.3}  return {:.1}  ep len {:.0}  e_vx {:.3}  e_wz {:.3}",
+                reward_sum / n,
+                mean(ep_ret, episodes),
+                mean(ep_len, episodes),
+                last_tracking.e_vx,
+                last_tracking.e_wz
+            ));
+        }
+        if stop {
+            if let Some(b) = &bar {
+                b.abandon_with_message(format!("interrupted: checkpoint {}", last_ckpt.display()));
+            }
+            return Ok(TrainSummary {
+                iterations: it,
+                checkpoint: last_ckpt,
+                interrupted: true,
+                tracking: last_tracking,
+                samples_per_s,
+            });
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish();
+    }
+    Ok(TrainSummary {
+        iterations: state.iteration,
+        checkpoint: last_ckpt,
+        interrupted: false,
+        tracking: last_tracking,
+        samples_per_s,
+    })
+}
+
+fn nan_error(iteration: usize, what: &str, out: &Path) -> Error {
+    Error::invalid(
+        format!("iteration {iteration}"),
+        format!(
+            "{what} is not finite; training stopped, the last good checkpoint is {} (if any)",
+            out.join("last.safetensors").display()
+        ),
+    )
+}
