@@ -2,14 +2,18 @@
 //! from one binary. Data flows one way:
 //!
 //! ```text
-//! config ─► robot (URDF) ─► sim (rapier3d) ─► scenario / bench
+//! config ─► robot (URDF) ─► sim (rapier3d) ─► env (rhythm, action, obs, reward) ─► ppo ─► checkpoint
 //! ```
 //!
 //! Module map (kept in sync with README.md):
 //! - [`config`]: configuration structs, SPEC.md defaults, range checks
 //! - [`robot`]: the robot model and its URDF loader
-//! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, readouts) and
-//!   parallel stepping of many worlds
+//! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
+//!   and parallel stepping of many worlds
+//! - [`rhythm`], [`action`]: the rhythm generator and the four action modes
+//! - [`env`]: the paper's MDP (observation, reward, curriculum, randomisation, vec_env)
+//! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
+//! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`
 //! - [`error`]: the error type whose messages the CLI prints
