@@ -8,7 +8,7 @@ use rand::Rng;
 use crate::robot::NUM_LEGS;
 
 /// The four legs' phases and current frequencies.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rhythm {
     /// φ per leg, in [0, 2π).
     pub phase: [f32; NUM_LEGS],

@@ -313,3 +313,27 @@ fn motor_strength_and_friction_change_the_outcome() {
         "ice {ice} m, rubber {rubber} m"
     );
 }
+
+#[test]
+fn a_snapshot_continues_bit_for_bit() {
+    let m = model();
+    let cfg = SimConfig::default();
+    for kind in [TerrainKind::Flat, TerrainKind::Hills] {
+        let terrain = Terrain::new(kind, &cfg.terrain, 3);
+        let mut a = Sim::new(&m, &cfg, terrain.clone());
+        let drive = |s: &mut Sim, samples: usize| {
+            for _ in 0..samples {
+                let st = s.state();
+                s.set_q_target(&scenario::gait_targets(Gait::Trot, s.time_s(), &st));
+                s.step_n(20);
+            }
+        };
+        a.push(Vector::new(0.0, 30.0, 0.0), 0.6);
+        drive(&mut a, 30);
+        let mut b = Sim::from_snapshot(&a.snapshot(), terrain).unwrap();
+        drive(&mut a, 100);
+        drive(&mut b, 100);
+        assert_eq!(a.state(), b.state(), "{kind:?}");
+        assert_eq!(a.snapshot(), b.snapshot(), "{kind:?}");
+    }
+}

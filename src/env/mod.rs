@@ -78,7 +78,7 @@ impl EnvParams {
 }
 
 /// What one policy step produced.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepResult {
     pub reward: f32,
     pub terms: [f32; NUM_TERMS],
@@ -90,14 +90,16 @@ pub struct StepResult {
 
 /// Time spent in the physics and in everything an environment does (step, reset,
 /// observe), in ns, for `rhyloc bench`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepTiming {
     pub physics_ns: u64,
     pub total_ns: u64,
 }
 
 /// One environment.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Env {
+    #[serde(with = "sim_bytes")]
     sim: Sim,
     rng: ChaCha8Rng,
     rhythm: Rhythm,
@@ -142,6 +144,11 @@ impl Env {
 
     pub fn sim(&self) -> &Sim {
         &self.sim
+    }
+
+    /// Gives a restored environment its terrain back (snapshots do not carry it).
+    pub fn set_terrain(&mut self, terrain: Terrain) {
+        self.sim.set_terrain(terrain);
     }
 
     pub fn rhythm(&self) -> &Rhythm {
@@ -287,4 +294,21 @@ impl Env {
 /// environments evenly over the indices.
 pub fn on_hills(index: usize, fraction: f64) -> bool {
     ((index + 1) as f64 * fraction).floor() > (index as f64 * fraction).floor()
+}
+
+/// An environment's simulator inside its snapshot: [`Sim::snapshot`] bytes; the terrain is
+/// put back by [`Env::set_terrain`].
+mod sim_bytes {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::sim::{Sim, Terrain};
+
+    pub fn serialize<S: Serializer>(sim: &Sim, s: S) -> Result<S::Ok, S::Error> {
+        sim.snapshot().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Sim, D::Error> {
+        let bytes = Vec::<u8>::deserialize(d)?;
+        Sim::from_snapshot(&bytes, Terrain::Flat).map_err(serde::de::Error::custom)
+    }
 }

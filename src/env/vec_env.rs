@@ -12,7 +12,7 @@ use crate::robot::RobotModel;
 use crate::sim::{Terrain, parallel};
 
 /// An episode that ended during the last step.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Episode {
     pub env: usize,
     pub ret: f32,
@@ -22,6 +22,7 @@ pub struct Episode {
     pub terms: [f32; NUM_TERMS],
 }
 
+#[derive(serde::Serialize, serde::Deserialize)]
 struct Slot {
     env: Env,
     ret: f32,
@@ -172,6 +173,47 @@ impl VecEnv {
     /// Episodes that ended in the last step.
     pub fn finished(&self) -> impl Iterator<Item = &Episode> {
         self.slots.iter().filter_map(|s| s.finished.as_ref())
+    }
+
+    /// The complete state of every environment (bincode): with the same configuration,
+    /// [`VecEnv::restore`] continues exactly where this left off.
+    pub fn snapshot(&self) -> Vec<u8> {
+        bincode::serialize(&(&self.slots, &self.obs, self.k_c)).expect("environments serialise")
+    }
+
+    /// Rebuilds environments from [`VecEnv::snapshot`] bytes taken under `cfg`.
+    pub fn restore(cfg: &Config, model: &RobotModel, bytes: &[u8]) -> Result<Self, String> {
+        let (mut slots, obs, k_c): (Vec<Slot>, Vec<f32>, f32) =
+            bincode::deserialize(bytes).map_err(|e| e.to_string())?;
+        let params = EnvParams::new(cfg, model);
+        let n = cfg.env.num_envs;
+        let (obs_dim, act_dim) = (params.mode.obs_dim(), params.mode.act_dim());
+        if slots.len() != n || obs.len() != n * obs_dim {
+            return Err(format!(
+                "the snapshot holds {} environments with {} observation values, the config {} with {}",
+                slots.len(),
+                obs.len(),
+                n,
+                n * obs_dim
+            ));
+        }
+        let hills = Terrain::new(TerrainKind::Hills, &cfg.sim.terrain, cfg.env.seed);
+        for (i, s) in slots.iter_mut().enumerate() {
+            s.env.set_terrain(if on_hills(i, cfg.env.hills_fraction) {
+                hills.clone()
+            } else {
+                Terrain::Flat
+            });
+        }
+        Ok(VecEnv {
+            params,
+            slots,
+            pool: parallel::pinned_pool(cfg.env.threads),
+            obs_dim,
+            act_dim,
+            obs,
+            k_c,
+        })
     }
 
     /// Sum of all environments' step timing, and resets it.

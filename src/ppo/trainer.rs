@@ -134,6 +134,7 @@ fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
 
 /// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
+    let mut resume_from: Option<PathBuf> = None;
     let (cfg, mut ac, mut adam, mut state, resumed) = match start {
         Start::Fresh(cfg) => {
             let mut cfg = *cfg;
@@ -173,6 +174,7 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
         }
         Start::Resume(path) => {
             let ck = Checkpoint::load(&path)?;
+            resume_from = Some(path);
             (ck.config, ck.ac, ck.adam, ck.state, true)
         }
     };
@@ -198,10 +200,30 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
     rng.set_word_pos(state.rng_word_pos);
     let mut curriculum = Curriculum::new(&cfg.curriculum);
     curriculum.k_c = state.k_c;
-    // Environments start afresh, seeded by the run's seed and the iteration they start at.
-    let mut env_cfg = cfg.clone();
-    env_cfg.env.seed = cfg.env.seed.wrapping_add(state.iteration as u64);
-    let mut venv = VecEnv::new(&env_cfg, model);
+    // Environments: a fresh run builds them; a resumed one restores the snapshot written
+    // with its checkpoint, so it continues exactly as an uninterrupted run would.
+    let mut venv = match resumed
+        .then(|| find_env_snapshot(resume_from.as_deref(), out, state.iteration))
+        .flatten()
+    {
+        Some(path) => {
+            let bytes =
+                std::fs::read(&path).map_err(io_err(&path, "cannot read environment snapshot"))?;
+            VecEnv::restore(&cfg, model, &bytes).map_err(|e| Error::Config {
+                file: path.display().to_string(),
+                msg: e,
+            })?
+        }
+        None => {
+            if resumed {
+                eprintln!(
+                    "rhyloc: no environment snapshot for iteration {} next to the checkpoint: environments start afresh",
+                    state.iteration
+                );
+            }
+            VecEnv::new(&cfg, model)
+        }
+    };
     venv.k_c = curriculum.k_c as f32;
     let pool = parallel::pinned_pool(cfg.env.threads);
     let par = Par::rayon(pool.current_num_threads());
@@ -254,6 +276,18 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
         ck.save(&out.join("last.safetensors"))?;
         Ok(path)
     };
+    // The environment snapshot of the latest checkpoint only (they are large).
+    let save_envs =
+        |venv: &VecEnv, iteration: usize, previous: &mut Option<PathBuf>| -> Result<(), Error> {
+            let path = env_snapshot_path(out, iteration);
+            write_atomic(&path, &venv.snapshot())?;
+            if let Some(p) = previous.take().filter(|p| *p != path) {
+                std::fs::remove_file(p).ok();
+            }
+            *previous = Some(path);
+            Ok(())
+        };
+    let mut previous_envs: Option<PathBuf> = None;
 
     while state.iteration < total {
         let it = state.iteration + 1;
@@ -358,6 +392,7 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
                     last_tracking.falls
                 ),
             )?;
+            save_envs(&venv, it, &mut previous_envs)?;
             last_ckpt = save(&ac, &adam, &state, &rng)?;
         }
         if let Some(b) = &bar {
@@ -404,4 +439,23 @@ fn nan_error(iteration: usize, what: &str, out: &Path) -> Error {
             out.join("last.safetensors").display()
         ),
     )
+}
+
+/// Where the environment snapshot of `iteration` is written.
+pub fn env_snapshot_path(out: &Path, iteration: usize) -> PathBuf {
+    out.join("checkpoints")
+        .join(format!("envs_{iteration:06}.bin"))
+}
+
+/// The environment snapshot of `iteration`: next to the checkpoint, in its run folder's
+/// `checkpoints/`, or in the output folder's.
+fn find_env_snapshot(checkpoint: Option<&Path>, out: &Path, iteration: usize) -> Option<PathBuf> {
+    let name = format!("envs_{iteration:06}.bin");
+    let mut candidates = Vec::new();
+    if let Some(dir) = checkpoint.and_then(Path::parent) {
+        candidates.push(dir.join(&name));
+        candidates.push(dir.join("checkpoints").join(&name));
+    }
+    candidates.push(env_snapshot_path(out, iteration));
+    candidates.into_iter().find(|p| p.exists())
 }

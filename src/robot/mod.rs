@@ -36,7 +36,7 @@ pub struct Origin {
 }
 
 /// Mass properties of one rigid body, in its link frame.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Inertial {
     pub mass_kg: f64,
     /// Centre of mass in the link frame.

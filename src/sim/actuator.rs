@@ -4,7 +4,7 @@
 //! (a DC motor's torque–speed line). Braking torque (against the motion) keeps the full limit.
 
 /// Gains and limits of one actuator type (all 12 joints share it).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Actuator {
     pub kp: f32,
     pub kd: f32,

@@ -82,7 +82,7 @@ impl RobotState {
 }
 
 /// The static description of joint `j` as the step loop needs it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct JointInfo {
     parent: RigidBodyHandle,
     child: RigidBodyHandle,
@@ -96,7 +96,7 @@ struct JointInfo {
 pub const NUM_BODIES: usize = 1 + NUM_JOINTS;
 
 /// A body's nominal mass properties, kept for randomisation.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct NominalBody {
     handle: RigidBodyHandle,
     inertial: robot::Inertial,
@@ -105,7 +105,9 @@ struct NominalBody {
     armature_kgm2: f32,
 }
 
-/// One robot, its ground and its actuators in a rapier world.
+/// One robot, its ground and its actuators in a rapier world. Serialisable as a snapshot
+/// (everything but the terrain, which [`Sim::from_snapshot`] takes back).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Sim {
     world: PhysicsWorld,
     actuator: Actuator,
@@ -121,6 +123,7 @@ pub struct Sim {
     feet: [(ColliderHandle, Vector, f32); NUM_LEGS],
     trunk_colliders: Vec<ColliderHandle>,
     ground: ColliderHandle,
+    #[serde(skip)]
     terrain: Terrain,
     q_target: [f32; NUM_JOINTS],
     q_lower: [f32; NUM_JOINTS],
@@ -405,6 +408,18 @@ impl Sim {
         f.gravity_body = inv * Vector::new(0.0, 0.0, -1.0);
     }
 
+    /// The simulator's complete state as bytes (bincode), terrain excepted.
+    pub fn snapshot(&self) -> Vec<u8> {
+        bincode::serialize(self).expect("a simulator serialises")
+    }
+
+    /// Rebuilds a simulator from [`Sim::snapshot`] bytes and its terrain.
+    pub fn from_snapshot(bytes: &[u8], terrain: Terrain) -> Result<Sim, String> {
+        let mut sim: Sim = bincode::deserialize(bytes).map_err(|e| e.to_string())?;
+        sim.terrain = terrain;
+        Ok(sim)
+    }
+
     /// Sensor history, newest first through [`SensorHistory::delayed`].
     pub fn sensors(&self) -> &SensorHistory {
         &self.sensors
@@ -518,6 +533,12 @@ impl Sim {
 
     pub fn terrain(&self) -> &Terrain {
         &self.terrain
+    }
+
+    /// Replaces the terrain used for height queries (after a restore: the colliders in the
+    /// snapshot already hold the ground shape).
+    pub fn set_terrain(&mut self, terrain: Terrain) {
+        self.terrain = terrain;
     }
 
     /// Joint angle and rate of joint `j` from the two bodies' poses and velocities.

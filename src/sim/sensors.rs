@@ -6,7 +6,7 @@ use rapier3d::math::Vector;
 use crate::robot::NUM_JOINTS;
 
 /// One proprioceptive sample, all in the trunk (IMU) frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SensorFrame {
     pub base_lin_vel_body: Vector,
     pub base_ang_vel_body: Vector,
@@ -17,7 +17,7 @@ pub struct SensorFrame {
 }
 
 /// A ring buffer of the last `capacity` frames.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SensorHistory {
     frames: Vec<SensorFrame>,
     /// Index of the newest frame.

@@ -16,8 +16,9 @@ use rapier3d::prelude::*;
 use crate::config::{TerrainConfig, TerrainKind};
 
 /// The ground of one world.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub enum Terrain {
+    #[default]
     Flat,
     Hills(Arc<HeightGrid>),
 }
