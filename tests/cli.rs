@@ -188,3 +188,42 @@ fn train_refuses_bad_input_in_one_line() {
     );
     fails_with(&["train"], "--config");
 }
+
+#[test]
+fn ctrl_c_finishes_the_iteration_and_leaves_a_usable_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-sigint-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+        .args([
+            "train",
+            "--config",
+            "configs/quick.toml",
+            "--iterations",
+            "1000",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until training runs (the first metrics row), then interrupt.
+    let metrics = dir.join("metrics.csv");
+    let start = std::time::Instant::now();
+    while !metrics.exists() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("interrupted after"), "{err}");
+    let rows = std::fs::read_to_string(&metrics).unwrap().lines().count() - 1;
+    assert!(rows < 1000);
+    let ck = dir.join(format!("checkpoints/iter_{rows:06}.safetensors"));
+    let back = rhyloc::ppo::checkpoint::Checkpoint::load(&ck).unwrap();
+    assert_eq!(back.state.iteration, rows);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -323,19 +323,7 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
         let t1 = Instant::now();
         let stats = pool.install(|| update(&mut ac, &mut adam, &buf, &cfg.ppo, &mut rng, par));
         let t2 = Instant::now();
-        for (name, v) in [
-            ("policy_loss", stats.policy_loss),
-            ("value_loss", stats.value_loss),
-            ("kl", stats.kl),
-            ("entropy", stats.entropy),
-        ] {
-            if !v.is_finite() {
-                return Err(nan_error(it, name, out));
-            }
-        }
-        if ac.params().iter().any(|b| b.iter().any(|v| !v.is_finite())) {
-            return Err(nan_error(it, "a network parameter", out));
-        }
+        check_finite(it, &stats, &ac, out)?;
         curriculum.advance();
         venv.k_c = curriculum.k_c as f32;
         let collect_s = (t1 - t0).as_secs_f64();
@@ -458,4 +446,58 @@ fn find_env_snapshot(checkpoint: Option<&Path>, out: &Path, iteration: usize) ->
     }
     candidates.push(env_snapshot_path(out, iteration));
     candidates.into_iter().find(|p| p.exists())
+}
+
+/// The NaN guard: a non-finite loss or parameter stops training before anything is saved.
+pub fn check_finite(
+    iteration: usize,
+    stats: &super::UpdateStats,
+    ac: &ActorCritic,
+    out: &Path,
+) -> Result<(), Error> {
+    for (name, v) in [
+        ("policy_loss", stats.policy_loss),
+        ("value_loss", stats.value_loss),
+        ("kl", stats.kl),
+        ("entropy", stats.entropy),
+    ] {
+        if !v.is_finite() {
+            return Err(nan_error(iteration, name, out));
+        }
+    }
+    if ac.params().iter().any(|b| b.iter().any(|v| !v.is_finite())) {
+        return Err(nan_error(iteration, "a network parameter", out));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_nan_guard_names_the_iteration_and_the_quantity() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut ac = ActorCritic::new(3, 2, &[4], Activation::Elu, 1.0, &mut rng);
+        let out = Path::new("runs/x");
+        let ok = crate::ppo::UpdateStats::default();
+        check_finite(5, &ok, &ac, out).unwrap();
+        let bad = crate::ppo::UpdateStats {
+            value_loss: f64::NAN,
+            ..ok
+        };
+        let e = check_finite(12, &bad, &ac, out).unwrap_err().to_string();
+        assert!(
+            e.starts_with("iteration 12: value_loss is not finite"),
+            "{e}"
+        );
+        assert!(e.contains("runs/x/last.safetensors"), "{e}");
+        ac.critic.layers[0].w[1] = f32::INFINITY;
+        let e = check_finite(3, &ok, &ac, out).unwrap_err().to_string();
+        assert!(
+            e.starts_with("iteration 3: a network parameter is not finite"),
+            "{e}"
+        );
+    }
 }
