@@ -193,7 +193,7 @@ fn train_refuses_bad_input_in_one_line() {
 fn ctrl_c_finishes_the_iteration_and_leaves_a_usable_checkpoint() {
     let dir = std::env::temp_dir().join(format!("rhyloc-sigint-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+    let child = Command::new(env!("CARGO_BIN_EXE_rhyloc"))
         .args([
             "train",
             "--config",
