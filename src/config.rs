@@ -669,6 +669,7 @@ impl Config {
         check_range(file, "ppo.max_grad_norm", p.max_grad_norm, 1e-6, 1e6)?;
         check_range(file, "ppo.gamma", p.gamma, 0.0, 1.0)?;
         check_range(file, "ppo.lambda", p.lambda, 0.0, 1.0)?;
+        check_range(file, "ppo.reward_scale", p.reward_scale, 1e-6, 1e6)?;
         check_range(file, "ppo.init_std", p.init_std, 1e-4, 10.0)?;
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
             return Err(Error::Config {

@@ -14,6 +14,7 @@
 //! - [`env`]: the paper's MDP (observation, reward, curriculum, randomisation, vec_env)
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
+//! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`
 //! - [`error`]: the error type whose messages the CLI prints
@@ -23,6 +24,7 @@ pub mod bench;
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod nn;
 pub mod ppo;
 pub mod rhythm;

@@ -78,6 +78,27 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Evaluate a policy: tracking errors, falls and trot score of its deterministic actions.
+    Eval {
+        /// A checkpoint written by `rhyloc train`
+        #[arg(long)]
+        checkpoint: PathBuf,
+        /// Ground: flat or hills
+        #[arg(long, default_value = "flat")]
+        terrain: TerrainKind,
+        /// Push the robot as in training (every 3 s, 20–50 N, 0.2 s)
+        #[arg(long)]
+        pushes: bool,
+        /// Episode length (s)
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Print one JSON object (with every episode) instead of text
+        #[arg(long)]
+        json: bool,
+    },
     /// Measure simulator speed on this machine.
     Bench {
         /// Robot description [default: assets/mini_cheetah.urdf]
@@ -180,6 +201,55 @@ fn run(cli: Cli) -> Result<(), Error> {
                 s.tracking.e_wz,
                 s.samples_per_s
             );
+        }
+        Command::Eval {
+            checkpoint,
+            terrain,
+            pushes,
+            seconds,
+            urdf,
+            json,
+        } => {
+            if !(seconds.is_finite() && (2.0..=3600.0).contains(&seconds)) {
+                return Err(Error::invalid(
+                    "--seconds",
+                    format!("must be in [2, 3600], got {seconds}"),
+                ));
+            }
+            let ck = rhyloc::ppo::checkpoint::Checkpoint::load(&checkpoint)?;
+            let model = load_robot(urdf)?;
+            let setup = rhyloc::eval::EvalSetup {
+                terrain,
+                pushes,
+                episode_s: seconds,
+                score_from_s: 1.0,
+                seed: rhyloc::ppo::tracking::SEED,
+            };
+            let pool = rhyloc::sim::parallel::pinned_pool(0);
+            let report = rhyloc::eval::evaluate(&ck.ac, &ck.config, &model, &setup, &pool);
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&report).expect("serialisable report")
+                );
+            } else {
+                for e in &report.per_episode {
+                    println!(
+                        "command ({:.2}, {:.2}, {:.2})  e_vx {:.3}  e_wz {:.3}  fell {}  trot {:.2}",
+                        e.command[0],
+                        e.command[1],
+                        e.command[2],
+                        e.e_vx,
+                        e.e_wz,
+                        e.fell,
+                        e.trot_score
+                    );
+                }
+                println!(
+                    "e_vx {:.3} m/s  e_wz {:.3} rad/s  falls {}/{}  trot_score {:.2}",
+                    report.e_vx, report.e_wz, report.falls, report.episodes, report.trot_score
+                );
+            }
         }
         Command::Bench {
             urdf,

@@ -227,3 +227,70 @@ fn ctrl_c_finishes_the_iteration_and_leaves_a_usable_checkpoint() {
     assert_eq!(back.state.iteration, rows);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-eval-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.to_str().unwrap();
+    let out = rhyloc(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--iterations",
+        "1",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ck = dir.join("last.safetensors");
+    let out = rhyloc(&[
+        "eval",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+        "--seconds",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "e_vx",
+        "e_wz",
+        "falls",
+        "episodes",
+        "trot_score",
+        "per_episode",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["episodes"], 11);
+    // An untrained policy does not track 0.3–2 m/s.
+    assert!(v["e_vx"].as_f64().unwrap() > 0.2, "{v}");
+    let out = rhyloc(&[
+        "eval",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+        "--seconds",
+        "2",
+        "--terrain",
+        "hills",
+        "--pushes",
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("trot_score"));
+    std::fs::remove_dir_all(&dir).ok();
+    fails_with(
+        &["eval", "--checkpoint", "no.safetensors"],
+        "no.safetensors: cannot read checkpoint",
+    );
+}

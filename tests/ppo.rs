@@ -171,6 +171,7 @@ fn ppo_learns_to_bring_a_point_mass_to_rest_at_the_origin() {
             &mut buf,
             cfg.gamma as f32,
             cfg.lambda as f32,
+            cfg.reward_scale as f32,
             &mut rng,
             Par::Seq,
             |_, _| {},

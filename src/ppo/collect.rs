@@ -60,6 +60,7 @@ pub fn collect<E: Environment>(
     buf: &mut Rollout,
     gamma: f32,
     lambda: f32,
+    reward_scale: f32,
     rng: &mut impl Rng,
     par: Par,
     mut on_step: impl FnMut(&E, &[Transition]),
@@ -85,7 +86,7 @@ pub fn collect<E: Environment>(
         let tr = env.step(&acted.actions);
         for (k, x) in tr.iter().enumerate() {
             let i = rows.start + k;
-            buf.rewards[i] = x.reward;
+            buf.rewards[i] = x.reward * reward_scale;
             buf.dones[i] = x.terminated || x.timed_out;
             buf.timeouts[i] = x.timed_out;
         }

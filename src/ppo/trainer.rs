@@ -302,6 +302,7 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
                 &mut buf,
                 cfg.ppo.gamma as f32,
                 cfg.ppo.lambda as f32,
+                cfg.ppo.reward_scale as f32,
                 &mut rng,
                 par,
                 |env, tr| {

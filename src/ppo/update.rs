@@ -31,6 +31,9 @@ pub struct PpoConfig {
     pub max_grad_norm: f64,
     pub gamma: f64,
     pub lambda: f64,
+    /// Rewards are multiplied by this before PPO sees them (returns of the paper's reward
+    /// reach several hundred; legged_gym scales by the policy period). Metrics stay unscaled.
+    pub reward_scale: f64,
     pub hidden: Vec<usize>,
     /// "elu" or "tanh".
     pub activation: String,
@@ -53,6 +56,7 @@ impl Default for PpoConfig {
             max_grad_norm: 1.0,
             gamma: 0.992,
             lambda: 0.95,
+            reward_scale: 1.0,
             hidden: vec![256, 256],
             activation: "elu".into(),
             init_std: 1.0,

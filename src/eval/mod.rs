@@ -1,0 +1,232 @@
+//! Evaluating a policy: command tracking, falls and the trot score of the deterministic
+//! policy on fixed commands (SPEC.md §6). `ppo::tracking` (the learning-curve measure) and
+//! `rhyloc eval` both run their episodes through [`run_episode`].
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::config::{Config, TerrainKind};
+use crate::env::{Env, EnvParams};
+use crate::ppo::ActorCritic;
+use crate::ppo::actor_critic::ActScratch;
+use crate::robot::{NUM_LEGS, RobotModel};
+use crate::sim::Terrain;
+
+/// How the evaluation environments differ from the training ones: never noise or
+/// randomisation; terrain and pushes as asked.
+#[derive(Clone, Debug)]
+pub struct EvalSetup {
+    pub terrain: TerrainKind,
+    pub pushes: bool,
+    pub episode_s: f64,
+    /// Errors are averaged from this time on (s).
+    pub score_from_s: f64,
+    pub seed: u64,
+}
+
+/// One episode's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct EpisodeResult {
+    pub command: [f32; 3],
+    /// Mean |v̂x − vx| (m/s) and |ω̂z − ωz| (rad/s) over the scored window.
+    pub e_vx: f64,
+    pub e_wz: f64,
+    pub fell: bool,
+    /// Trot score of the scored window (see [`trot_score`]).
+    pub trot_score: f64,
+}
+
+/// Agreement of diagonal legs' contacts minus agreement of lateral pairs, clipped to
+/// [0, 1]: 1 for a perfect trot (diagonals together, left and right apart), 0 for
+/// standing, pronking, pacing or bounding.
+pub fn trot_score(contacts: &[[bool; NUM_LEGS]]) -> f64 {
+    if contacts.is_empty() {
+        return 0.0;
+    }
+    let n = contacts.len() as f64;
+    // Legs: 0 FR, 1 FL, 2 RR, 3 RL. Diagonals: FR–RL, FL–RR. Lateral pairs: FR–FL, RR–RL.
+    let agree = |a: usize, b: usize| contacts.iter().filter(|c| c[a] == c[b]).count() as f64 / n;
+    let diagonal = 0.5 * (agree(0, 3) + agree(1, 2));
+    let lateral = 0.5 * (agree(0, 1) + agree(2, 3));
+    (diagonal - lateral).clamp(0.0, 1.0)
+}
+
+/// Runs one episode of the deterministic policy under `command`.
+pub fn run_episode(
+    ac: &ActorCritic,
+    cfg: &Config,
+    model: &RobotModel,
+    setup: &EvalSetup,
+    command: [f32; 3],
+    index: u64,
+) -> EpisodeResult {
+    let mut c = cfg.clone();
+    c.env.noise.enabled = false;
+    c.env.randomization.enabled = false;
+    c.env.push.enabled = setup.pushes;
+    c.env.episode_s = setup.episode_s + 1.0;
+    c.env.hills_start_spread_m = 0.0;
+    c.env.command.vx = [command[0] as f64; 2];
+    c.env.command.vy = [command[1] as f64; 2];
+    c.env.command.wz = [command[2] as f64; 2];
+    let p = EnvParams::new(&c, model);
+    let terrain = Terrain::new(setup.terrain, &c.sim.terrain, setup.seed);
+    let mut env = Env::new(&p, model, &c, terrain, setup.seed, index);
+    let mut obs = vec![0.0; p.mode.obs_dim()];
+    let mut s = ActScratch::default();
+    let steps = (setup.episode_s / c.env.policy_dt_s).round() as usize;
+    let from = (setup.score_from_s / c.env.policy_dt_s).round() as usize;
+    let (mut ex, mut ew, mut n, mut fell) = (0.0f64, 0.0f64, 0usize, false);
+    let mut contacts = Vec::with_capacity(steps);
+    for t in 0..steps {
+        env.observe(&p, &mut obs);
+        let a = ac.act_mean(&obs, &mut s).to_vec();
+        let r = env.step(&p, &a, 1.0);
+        let st = env.sim().state();
+        if t >= from {
+            ex += (st.base_lin_vel_body.x - command[0]).abs() as f64;
+            ew += (st.base_ang_vel_body.z - command[2]).abs() as f64;
+            n += 1;
+            contacts.push(st.foot_contact);
+        }
+        if r.terminated {
+            fell = true;
+            env.reset(&p);
+        }
+    }
+    let n = n.max(1) as f64;
+    EpisodeResult {
+        command,
+        e_vx: ex / n,
+        e_wz: ew / n,
+        fell,
+        trot_score: trot_score(&contacts),
+    }
+}
+
+/// Runs `commands` in parallel on `pool`, episode i with random stream i.
+pub fn run_episodes(
+    ac: &ActorCritic,
+    cfg: &Config,
+    model: &RobotModel,
+    setup: &EvalSetup,
+    commands: &[[f32; 3]],
+    pool: &rayon::ThreadPool,
+) -> Vec<EpisodeResult> {
+    pool.install(|| {
+        commands
+            .par_iter()
+            .enumerate()
+            .map(|(i, cmd)| run_episode(ac, cfg, model, setup, *cmd, i as u64))
+            .collect()
+    })
+}
+
+/// Forward-speed grid of `rhyloc eval` (m/s), with v̂y = ω̂z = 0.
+pub const EVAL_VX: [f32; 6] = [0.3, 0.6, 1.0, 1.4, 1.7, 2.0];
+/// Yaw-rate grid (rad/s), with v̂x = 0.5 m/s.
+pub const EVAL_WZ: [f32; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
+/// The command whose episode gives the reported trot score (m/s).
+pub const TROT_SCORE_VX: f32 = 1.0;
+
+/// What `rhyloc eval --checkpoint` reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalReport {
+    /// Mean of e_vx over the forward-speed grid (m/s).
+    pub e_vx: f64,
+    /// Mean of e_wz over the yaw-rate grid (rad/s).
+    pub e_wz: f64,
+    pub falls: usize,
+    pub episodes: usize,
+    /// Trot score of the v̂x = 1 m/s episode.
+    pub trot_score: f64,
+    pub terrain: TerrainKind,
+    pub pushes: bool,
+    pub episode_s: f64,
+    pub per_episode: Vec<EpisodeResult>,
+}
+
+/// The tracking evaluation of `rhyloc eval`.
+pub fn evaluate(
+    ac: &ActorCritic,
+    cfg: &Config,
+    model: &RobotModel,
+    setup: &EvalSetup,
+    pool: &rayon::ThreadPool,
+) -> EvalReport {
+    let commands: Vec<[f32; 3]> = EVAL_VX
+        .iter()
+        .map(|&v| [v, 0.0, 0.0])
+        .chain(EVAL_WZ.iter().map(|&w| [0.5, 0.0, w]))
+        .collect();
+    let r = run_episodes(ac, cfg, model, setup, &commands, pool);
+    let k = EVAL_VX.len();
+    let mean = |v: &[EpisodeResult], f: fn(&EpisodeResult) -> f64| {
+        v.iter().map(f).sum::<f64>() / v.len() as f64
+    };
+    let trot = r[..k]
+        .iter()
+        .find(|e| e.command[0] == TROT_SCORE_VX)
+        .map_or(0.0, |e| e.trot_score);
+    EvalReport {
+        e_vx: mean(&r[..k], |e| e.e_vx),
+        e_wz: mean(&r[k..], |e| e.e_wz),
+        falls: r.iter().filter(|e| e.fell).count(),
+        episodes: r.len(),
+        trot_score: trot,
+        terrain: setup.terrain,
+        pushes: setup.pushes,
+        episode_s: setup.episode_s,
+        per_episode: r,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trot_score_of_constructed_gaits() {
+        let trot: Vec<[bool; 4]> = (0..100)
+            .map(|t| {
+                if t % 20 < 10 {
+                    [true, false, false, true]
+                } else {
+                    [false, true, true, false]
+                }
+            })
+            .collect();
+        assert_eq!(trot_score(&trot), 1.0);
+        let stand = vec![[true; 4]; 50];
+        assert_eq!(trot_score(&stand), 0.0);
+        let pace: Vec<[bool; 4]> = (0..100)
+            .map(|t| {
+                if t % 20 < 10 {
+                    [true, false, true, false]
+                } else {
+                    [false, true, false, true]
+                }
+            })
+            .collect();
+        assert_eq!(trot_score(&pace), 0.0);
+        let bound: Vec<[bool; 4]> = (0..100)
+            .map(|t| {
+                if t % 20 < 10 {
+                    [true, true, false, false]
+                } else {
+                    [false, false, true, true]
+                }
+            })
+            .collect();
+        assert_eq!(trot_score(&bound), 0.0);
+        // A trot with a short all-stance phase at each switch scores in between.
+        let mut walkish = trot.clone();
+        for (t, c) in walkish.iter_mut().enumerate() {
+            if t % 10 < 2 {
+                *c = [true; 4];
+            }
+        }
+        let s = trot_score(&walkish);
+        assert!(s > 0.5 && s < 1.0, "{s}");
+    }
+}
