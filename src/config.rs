@@ -507,11 +507,7 @@ impl Config {
     /// values are refused with the file, the line or key, and the allowed range.
     pub fn load(path: &std::path::Path) -> Result<Config, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: file.clone(),
-            what: "cannot read config".into(),
-            source: e,
-        })?;
+        let text = crate::error::read_text(path, "cannot read config")?;
         Config::parse(&text, &file)
     }
 

@@ -29,3 +29,21 @@ impl Error {
         }
     }
 }
+
+/// Reads a whole file; a failure names the file and `what` it was for.
+pub fn read_bytes(path: &std::path::Path, what: &str) -> Result<Vec<u8>, Error> {
+    std::fs::read(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: what.into(),
+        source: e,
+    })
+}
+
+/// [`read_bytes`] for text.
+pub fn read_text(path: &std::path::Path, what: &str) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: what.into(),
+        source: e,
+    })
+}

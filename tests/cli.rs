@@ -10,6 +10,17 @@ fn rhyloc(args: &[&str]) -> std::process::Output {
         .expect("runs rhyloc")
 }
 
+/// Runs rhyloc and asserts success, showing its stderr otherwise.
+fn succeeds(args: &[&str]) -> std::process::Output {
+    let out = rhyloc(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = rhyloc(args);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -20,12 +31,7 @@ fn fails_with(args: &[&str], needle: &str) {
 
 #[test]
 fn sim_json_has_every_field() {
-    let out = rhyloc(&["sim", "--seconds", "0.5", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeds(&["sim", "--seconds", "0.5", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     for key in [
         "fell",
@@ -101,7 +107,7 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
     let dir = std::env::temp_dir().join(format!("rhyloc-train-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let d = dir.to_str().unwrap();
-    let out = rhyloc(&[
+    succeeds(&[
         "train",
         "--config",
         "configs/quick.toml",
@@ -111,11 +117,6 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         d,
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let rows = |f: &str| {
         std::fs::read_to_string(dir.join(f))
             .unwrap()
@@ -142,7 +143,7 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         );
     }
     let last = dir.join("last.safetensors");
-    let out = rhyloc(&[
+    succeeds(&[
         "train",
         "--resume",
         last.to_str().unwrap(),
@@ -152,18 +153,67 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         d,
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(rows("metrics.csv"), 4);
     let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     assert!(
         text.lines().nth(4).unwrap().starts_with("4,8192,"),
         "{text}"
     );
+
+    // An uninterrupted 4-iteration run gives the same metrics, timing columns aside.
+    let straight = dir.with_extension("straight");
+    std::fs::remove_dir_all(&straight).ok();
+    succeeds(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--iterations",
+        "4",
+        "--out",
+        straight.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let learning = |d: &std::path::Path| -> Vec<Vec<String>> {
+        let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let timing = ["wall_s", "samples_per_s", "collect_s", "update_s"];
+        text.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .zip(&header)
+                    .filter(|(_, h)| !timing.contains(h))
+                    .map(|(v, _)| v.to_string())
+                    .collect()
+            })
+            .collect()
+    };
+    let (resumed, uninterrupted) = (learning(&dir), learning(&straight));
+    assert_eq!(resumed.len(), 4);
+    assert_eq!(
+        resumed, uninterrupted,
+        "resumed and uninterrupted runs differ"
+    );
+    let tracking_row = |d: &std::path::Path| -> Vec<String> {
+        let t = std::fs::read_to_string(d.join("tracking.csv")).unwrap();
+        let last: Vec<String> = t
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect();
+        vec![
+            last[0].clone(),
+            last[1].clone(),
+            last[3].clone(),
+            last[4].clone(),
+            last[5].clone(),
+        ]
+    };
+    assert_eq!(tracking_row(&dir), tracking_row(&straight));
     std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&straight).ok();
 }
 
 #[test]
@@ -233,7 +283,7 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     let dir = std::env::temp_dir().join(format!("rhyloc-eval-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let d = dir.to_str().unwrap();
-    let out = rhyloc(&[
+    succeeds(&[
         "train",
         "--config",
         "configs/quick.toml",
@@ -243,13 +293,8 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         d,
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let ck = dir.join("last.safetensors");
-    let out = rhyloc(&[
+    let out = succeeds(&[
         "eval",
         "--checkpoint",
         ck.to_str().unwrap(),
@@ -257,11 +302,6 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         "2",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "e_vx",

@@ -210,11 +210,7 @@ impl Checkpoint {
     /// config describes.
     pub fn load(path: &Path) -> Result<Checkpoint, Error> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| Error::Io {
-            path: file.clone(),
-            what: "cannot read checkpoint".into(),
-            source: e,
-        })?;
+        let bytes = crate::error::read_bytes(path, "cannot read checkpoint")?;
         Checkpoint::from_bytes(&bytes, &file)
     }
 

@@ -207,8 +207,7 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
         .flatten()
     {
         Some(path) => {
-            let bytes =
-                std::fs::read(&path).map_err(io_err(&path, "cannot read environment snapshot"))?;
+            let bytes = crate::error::read_bytes(&path, "cannot read environment snapshot")?;
             VecEnv::restore(&cfg, model, &bytes).map_err(|e| Error::Config {
                 file: path.display().to_string(),
                 msg: e,

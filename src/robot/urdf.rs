@@ -19,11 +19,7 @@ use crate::error::Error;
 /// Reads and checks a URDF file.
 pub fn load(path: &Path) -> Result<RobotModel, Error> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: file.clone(),
-        what: "cannot read URDF".into(),
-        source: e,
-    })?;
+    let text = crate::error::read_text(path, "cannot read URDF")?;
     parse(&text, &file)
 }
 
