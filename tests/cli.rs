@@ -333,4 +333,8 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         &["eval", "--checkpoint", "no.safetensors"],
         "no.safetensors: cannot read checkpoint",
     );
+    fails_with(
+        &["eval", "--checkpoint", "no.safetensors", "--seconds", "1"],
+        "--seconds: must be in [2, 3600], got 1",
+    );
 }
