@@ -16,11 +16,12 @@
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
 //! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
-//! - [`bench`]: `rhyloc bench`
+//! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
 //! - [`error`]: the error type whose messages the CLI prints
 
 pub mod action;
 pub mod bench;
+pub mod bench_walk;
 pub mod config;
 pub mod env;
 pub mod error;

@@ -99,6 +99,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Time to walk: train RHY+INC from scratch on the walking task until the walking
+    /// criterion is met twice in a row (or the budget runs out).
+    BenchWalk {
+        /// Task configuration
+        #[arg(long, default_value = "configs/walk.toml")]
+        config: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Budget of training wall time (minutes)
+        #[arg(long, default_value_t = 30.0)]
+        minutes: f64,
+        /// Output folder (the run's files and walk_curve.csv)
+        #[arg(long, default_value = "runs/bench-walk")]
+        out: PathBuf,
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Measure simulator speed on this machine.
     Bench {
         /// Robot description [default: assets/mini_cheetah.urdf]
@@ -249,6 +270,43 @@ fn run(cli: Cli) -> Result<(), Error> {
                     "e_vx {:.3} m/s  e_wz {:.3} rad/s  falls {}/{}  trot_score {:.2}",
                     report.e_vx, report.e_wz, report.falls, report.episodes, report.trot_score
                 );
+            }
+        }
+        Command::BenchWalk {
+            config,
+            seed,
+            minutes,
+            out,
+            urdf,
+            json,
+        } => {
+            if !(minutes.is_finite() && minutes > 0.0) {
+                return Err(Error::invalid(
+                    "--minutes",
+                    format!("must be positive, got {minutes}"),
+                ));
+            }
+            let cfg = Config::load(&config)?;
+            let model = load_robot(urdf)?;
+            let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&r).expect("serialisable report")
+                );
+            } else {
+                match (r.met_at_wall_s, r.met_at_env_steps) {
+                    (Some(s), Some(n)) => println!(
+                        "seed {}: criterion met after {:.1} min of training ({} env steps)",
+                        r.seed,
+                        s / 60.0,
+                        n
+                    ),
+                    _ => println!(
+                        "seed {}: criterion not met within {minutes} min ({} iterations)",
+                        r.seed, r.iterations
+                    ),
+                }
             }
         }
         Command::Bench {

@@ -338,3 +338,35 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         "--seconds: must be in [2, 3600], got 1",
     );
 }
+
+#[test]
+fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-walk-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    // A budget of about one iteration: one evaluation, criterion not met.
+    let out = succeeds(&[
+        "bench-walk",
+        "--minutes",
+        "0.01",
+        "--out",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["met_at_wall_s"].is_null(), "{v}");
+    let evals = v["evaluations"].as_array().unwrap();
+    assert_eq!(evals.len(), 1);
+    assert!(
+        evals[0]["e_vx"].as_f64().unwrap() > THRESHOLD,
+        "an untrained policy does not walk: {v}"
+    );
+    let curve = std::fs::read_to_string(dir.join("walk_curve.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+    fails_with(
+        &["bench-walk", "--minutes", "0"],
+        "--minutes: must be positive",
+    );
+}
+
+const THRESHOLD: f64 = rhyloc::bench_walk::THRESHOLD_MPS;

@@ -134,6 +134,17 @@ fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
 
 /// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
+    train_with(start, opts, model, |_, _, _, _| false)
+}
+
+/// [`train`] with `after_iteration` called after every iteration's update; returning true
+/// ends the run there (with a checkpoint), as Ctrl-C does.
+pub fn train_with(
+    start: Start,
+    opts: &TrainOptions,
+    model: &RobotModel,
+    mut after_iteration: impl FnMut(&ActorCritic, &Config, &TrainState, &rayon::ThreadPool) -> bool,
+) -> Result<TrainSummary, Error> {
     let mut resume_from: Option<PathBuf> = None;
     let (cfg, mut ac, mut adam, mut state, resumed) = match start {
         Start::Fresh(cfg) => {
@@ -365,7 +376,8 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
             .map(|v| format!("{v:.6e}")),
         );
         append(&metrics, &header, &row.join(","))?;
-        let stop = STOP.load(Ordering::SeqCst);
+        let caller_stop = after_iteration(&ac, &cfg, &state, &pool);
+        let stop = STOP.load(Ordering::SeqCst) || caller_stop;
         if it % cfg.ppo.checkpoint_every == 0 || it == total || stop {
             last_tracking = tracking::evaluate(&ac, &cfg, model, &pool);
             append(
@@ -396,12 +408,12 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
         }
         if stop {
             if let Some(b) = &bar {
-                b.abandon_with_message(format!("interrupted: checkpoint {}", last_ckpt.display()));
+                b.abandon_with_message(format!("stopped: checkpoint {}", last_ckpt.display()));
             }
             return Ok(TrainSummary {
                 iterations: it,
                 checkpoint: last_ckpt,
-                interrupted: true,
+                interrupted: !caller_stop,
                 tracking: last_tracking,
                 samples_per_s,
             });
