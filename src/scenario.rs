@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::config::{SimConfig, TerrainKind};
 use crate::error::Error;
 use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
-use crate::sim::{RobotState, Sim, Terrain};
+use crate::sim::{RESET_CLEARANCE_M, RobotState, Sim, Terrain};
 
 /// Joint targets to follow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -49,8 +49,6 @@ pub const PUSH_START_S: f64 = 1.0;
 pub const PUSH_DURATION_S: f64 = 0.2;
 /// State is sampled at the policy rate (s).
 pub const SAMPLE_PERIOD_S: f64 = 0.01;
-/// The trunk is reset with its lowest foot this far above the ground (m) when not dropped.
-pub const SPAWN_CLEARANCE_M: f32 = 0.001;
 
 /// What to run.
 #[derive(Clone, Debug)]
@@ -155,7 +153,7 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
         rapier3d::math::Vector::ZERO,
         0.0,
         &q0,
-        SPAWN_CLEARANCE_M.max(sc.drop_height_m as f32),
+        RESET_CLEARANCE_M.max(sc.drop_height_m as f32),
     );
     let steps_per_sample = ((SAMPLE_PERIOD_S / cfg.dt_s).round() as usize).max(1);
     let samples = (sc.seconds / (steps_per_sample as f64 * cfg.dt_s)).round() as usize;

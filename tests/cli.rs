@@ -21,6 +21,21 @@ fn succeeds(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// Trains configs/quick.toml for `iterations` into a fresh `dir`.
+fn train_quick(dir: &std::path::Path, iterations: &str) {
+    std::fs::remove_dir_all(dir).ok();
+    succeeds(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--iterations",
+        iterations,
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = rhyloc(args);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -105,18 +120,8 @@ fn an_unknown_terrain_is_refused() {
 #[test]
 fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
     let dir = std::env::temp_dir().join(format!("rhyloc-train-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
+    train_quick(&dir, "3");
     let d = dir.to_str().unwrap();
-    succeeds(&[
-        "train",
-        "--config",
-        "configs/quick.toml",
-        "--iterations",
-        "3",
-        "--out",
-        d,
-        "--quiet",
-    ]);
     let rows = |f: &str| {
         std::fs::read_to_string(dir.join(f))
             .unwrap()
@@ -281,18 +286,7 @@ fn ctrl_c_finishes_the_iteration_and_leaves_a_usable_checkpoint() {
 #[test]
 fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     let dir = std::env::temp_dir().join(format!("rhyloc-eval-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    let d = dir.to_str().unwrap();
-    succeeds(&[
-        "train",
-        "--config",
-        "configs/quick.toml",
-        "--iterations",
-        "1",
-        "--out",
-        d,
-        "--quiet",
-    ]);
+    train_quick(&dir, "1");
     let ck = dir.join("last.safetensors");
     let out = succeeds(&[
         "eval",

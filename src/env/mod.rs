@@ -21,12 +21,9 @@ use crate::config::{
 };
 use crate::rhythm::Rhythm;
 use crate::robot::{self, NUM_JOINTS, RobotModel};
-use crate::sim::{Sim, Terrain};
+use crate::sim::{RESET_CLEARANCE_M, Sim, Terrain};
 use obs::ObsState;
 use reward::{NUM_TERMS, RewardInput, RewardParams};
-
-/// Clearance of the lowest foot when an episode starts (m).
-pub const RESET_CLEARANCE_M: f32 = 0.001;
 
 /// Everything an environment needs that does not change between steps, shared by all.
 #[derive(Clone, Debug)]

@@ -37,6 +37,9 @@ pub use terrain::Terrain;
 
 /// World gravity (m/s²), z up.
 pub const GRAVITY_M_S2: f32 = 9.81;
+/// Height of the lowest foot above the ground when a robot is placed at rest (m): just
+/// clear, so an episode starts without an impact.
+pub const RESET_CLEARANCE_M: f32 = 0.001;
 /// A foot (or the trunk) is "in contact" when a contact point of its pair with the ground
 /// is at most this far from touching (m). rapier also reports speculative contacts up to
 /// its prediction distance (2 cm), which are not touches.
