@@ -15,6 +15,7 @@
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
 //! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
+//! - [`export`]: the actor as ONNX with parity vectors (`rhyloc export`)
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
 //! - [`error`]: the error type whose messages the CLI prints
@@ -26,6 +27,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod export;
 pub mod nn;
 pub mod ppo;
 pub mod rhythm;

@@ -120,6 +120,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Export a trained policy's actor (normaliser included) as an ONNX graph, with parity
+    /// vectors in OUT.onnx.json.
+    Export {
+        /// A checkpoint written by `rhyloc train` (or assets/policies/*.safetensors)
+        #[arg(long)]
+        policy: PathBuf,
+        /// Where to write the ONNX model
+        #[arg(long)]
+        onnx: PathBuf,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Measure simulator speed on this machine.
     Bench {
         /// Robot description [default: assets/mini_cheetah.urdf]
@@ -307,6 +320,26 @@ fn run(cli: Cli) -> Result<(), Error> {
                         r.seed, r.iterations
                     ),
                 }
+            }
+        }
+        Command::Export { policy, onnx, json } => {
+            let r = rhyloc::export::export_onnx(&policy, &onnx)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&r).expect("serialisable report")
+                );
+            } else {
+                println!(
+                    "wrote {} ({} bytes, opset {}, {} mode: obs [batch, {}] -> action [batch, {}]) and parity vectors {}",
+                    r.onnx.display(),
+                    r.bytes,
+                    r.opset,
+                    r.mode,
+                    r.obs_dim,
+                    r.act_dim,
+                    r.parity.display()
+                );
             }
         }
         Command::Bench {

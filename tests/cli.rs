@@ -364,3 +364,43 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
 }
 
 const THRESHOLD: f64 = rhyloc::bench_walk::THRESHOLD_MPS;
+
+#[test]
+fn export_writes_onnx_and_parity_vectors_and_refuses_bad_input() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-export-cli-{}", std::process::id()));
+    train_quick(&dir, "1");
+    let onnx = dir.join("actor.onnx");
+    let out = succeeds(&[
+        "export",
+        "--policy",
+        dir.join("last.safetensors").to_str().unwrap(),
+        "--onnx",
+        onnx.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["obs_dim"], 60, "{v}");
+    assert!(onnx.exists() && dir.join("actor.onnx.json").exists());
+    fails_with(
+        &[
+            "export",
+            "--policy",
+            "no.safetensors",
+            "--onnx",
+            onnx.to_str().unwrap(),
+        ],
+        "no.safetensors: cannot read checkpoint",
+    );
+    let missing_dir = dir.join("nope/actor.onnx");
+    fails_with(
+        &[
+            "export",
+            "--policy",
+            dir.join("last.safetensors").to_str().unwrap(),
+            "--onnx",
+            missing_dir.to_str().unwrap(),
+        ],
+        "cannot create",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

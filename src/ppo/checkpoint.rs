@@ -71,7 +71,7 @@ fn f64_bytes(v: &[f64]) -> Vec<u8> {
 }
 
 /// Column-major (out × in) → row-major [out, in].
-fn to_row_major(l: &Linear<f32>) -> Vec<f32> {
+pub fn to_row_major(l: &Linear<f32>) -> Vec<f32> {
     let mut out = vec![0.0; l.w.len()];
     for r in 0..l.n_out {
         for c in 0..l.n_in {

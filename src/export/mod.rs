@@ -1,0 +1,58 @@
+//! `rhyloc export`: a trained policy for other runtimes.
+//!
+//! - [`onnx_proto`]: the ONNX protobuf messages (prost)
+//! - [`onnx`]: the actor (with its normaliser) as an ONNX graph, and parity vectors
+
+pub mod onnx;
+pub mod onnx_proto;
+
+use std::path::{Path, PathBuf};
+
+use crate::error::Error;
+use crate::ppo::checkpoint::{Checkpoint, write_atomic};
+
+/// Parity vectors written beside the model.
+pub const PARITY_VECTORS: usize = 8;
+/// Seed of the parity observations (fixed, so an export is reproducible byte for byte).
+pub const PARITY_SEED: u64 = 0x0bb5;
+
+/// What `export_onnx` wrote.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ExportSummary {
+    pub onnx: PathBuf,
+    pub parity: PathBuf,
+    pub mode: String,
+    pub obs_dim: usize,
+    pub act_dim: usize,
+    pub opset: i64,
+    pub bytes: usize,
+}
+
+/// `OUT.onnx` → `OUT.onnx.json`.
+pub fn parity_path(onnx: &Path) -> PathBuf {
+    let mut s = onnx.as_os_str().to_owned();
+    s.push(".json");
+    PathBuf::from(s)
+}
+
+/// Reads the checkpoint `policy` and writes its actor to `onnx` and the parity vectors to
+/// `onnx` + `.json`, each atomically; nothing is written if the checkpoint is refused.
+pub fn export_onnx(policy: &Path, onnx: &Path) -> Result<ExportSummary, Error> {
+    let ck = Checkpoint::load(policy)?;
+    let bytes = onnx::actor_onnx_bytes(&ck.ac, &ck.config, ck.state.iteration);
+    let parity = onnx::parity_vectors(&ck.ac, PARITY_VECTORS, PARITY_SEED);
+    let json =
+        serde_json::to_vec(&parity).map_err(|e| Error::invalid("parity vectors", e.to_string()))?;
+    let parity_file = parity_path(onnx);
+    write_atomic(onnx, &bytes)?;
+    write_atomic(&parity_file, &json)?;
+    Ok(ExportSummary {
+        onnx: onnx.to_path_buf(),
+        parity: parity_file,
+        mode: ck.config.env.mode.name().into(),
+        obs_dim: ck.ac.obs_dim(),
+        act_dim: ck.ac.act_dim(),
+        opset: onnx::OPSET,
+        bytes: bytes.len(),
+    })
+}
