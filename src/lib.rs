@@ -15,6 +15,7 @@
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
 //! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
+//! - [`deploy`]: `rhyloc deploy --sim`: driver trait, mock robot, Kalman estimator, MCAP log
 //! - [`export`]: the actor as ONNX with parity vectors (`rhyloc export`)
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
@@ -24,6 +25,7 @@ pub mod action;
 pub mod bench;
 pub mod bench_walk;
 pub mod config;
+pub mod deploy;
 pub mod env;
 pub mod error;
 pub mod eval;

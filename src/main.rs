@@ -120,6 +120,63 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a policy on the virtual Mini Cheetah through the mock driver, with the state
+    /// estimator in the loop, optionally logged to MCAP.
+    Deploy {
+        /// Run against the simulated robot (the only driver so far; required)
+        #[arg(long, required = true)]
+        sim: bool,
+        /// A checkpoint (assets/policies/rhy_inc.safetensors, or one from `rhyloc train`)
+        #[arg(long, default_value = "assets/policies/rhy_inc.safetensors")]
+        policy: PathBuf,
+        /// Constant command vx,vy,wz (m/s, m/s, rad/s)
+        #[arg(
+            long,
+            default_value = "1.0,0,0",
+            allow_hyphen_values = true,
+            conflicts_with = "schedule"
+        )]
+        command: String,
+        /// Time-stamped commands: lines `t vx vy wz`
+        #[arg(long)]
+        schedule: Option<PathBuf>,
+        /// Simulated time (s)
+        #[arg(long, default_value_t = 20.0)]
+        duration: f64,
+        /// Write an MCAP log (Foxglove)
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// The estimator gets no contact information (the paper's Fig. 6 ablation)
+        #[arg(long)]
+        no_rg_contacts: bool,
+        /// Also run an estimator without RG contacts on the same data and report its error
+        #[arg(long)]
+        compare_estimators: bool,
+        /// Pace the loop to the wall clock
+        #[arg(long)]
+        realtime: bool,
+        /// Ground: flat or hills
+        #[arg(long, default_value = "flat")]
+        terrain: TerrainKind,
+        /// Ground friction coefficient (icy ground: 0.2)
+        #[arg(long)]
+        friction: Option<f64>,
+        /// Sustained force on the base FX,FY@T0-T1 (N, world frame; s), like a rope
+        #[arg(long, allow_hyphen_values = true)]
+        drag: Option<String>,
+        /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
+        #[arg(long)]
+        fault: Vec<String>,
+        /// Seed (latency, noise, biases, initial RG phases, terrain)
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Robot description [default: assets/mini_cheetah.urdf]
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Export a trained policy's actor (normaliser included) as an ONNX graph, with parity
     /// vectors in OUT.onnx.json.
     Export {
@@ -319,6 +376,84 @@ fn run(cli: Cli) -> Result<(), Error> {
                         "seed {}: criterion not met within {minutes} min ({} iterations)",
                         r.seed, r.iterations
                     ),
+                }
+            }
+        }
+        Command::Deploy {
+            sim: _,
+            policy,
+            command,
+            schedule,
+            duration,
+            log,
+            no_rg_contacts,
+            compare_estimators,
+            realtime,
+            terrain,
+            friction,
+            drag,
+            fault,
+            seed,
+            urdf,
+            json,
+        } => {
+            use rhyloc::deploy;
+            if !(duration.is_finite() && (0.1..=3600.0).contains(&duration)) {
+                return Err(Error::invalid(
+                    "--duration",
+                    format!("must be in [0.1, 3600] s, got {duration}"),
+                ));
+            }
+            let schedule = match schedule {
+                Some(p) => deploy::read_schedule(&p)?,
+                None => vec![deploy::TimedCommand {
+                    t_s: 0.0,
+                    command: deploy::parse_command(&command)?,
+                }],
+            };
+            let opts = deploy::DeployOptions {
+                policy,
+                schedule,
+                duration_s: duration,
+                log,
+                no_rg_contacts,
+                compare_estimators,
+                realtime,
+                terrain,
+                friction,
+                drag: drag.as_deref().map(deploy::parse_drag).transpose()?,
+                faults: fault
+                    .iter()
+                    .map(|f| deploy::parse_fault(f))
+                    .collect::<Result<_, _>>()?,
+                seed,
+            };
+            let model = load_robot(urdf)?;
+            let r = deploy::run(&opts, &model)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&r).expect("serialisable report")
+                );
+            } else {
+                println!(
+                    "{:.1} s: distance {:.2} m, mean speed {:.2} m/s, estimator error (vx) {:.3} m/s{}, safe-mode events {}{}, fell {}",
+                    r.duration_s,
+                    r.distance_m,
+                    r.mean_speed_mps,
+                    r.est_err_vx_mps,
+                    r.est_err_vx_no_rg_mps
+                        .map(|e| format!(" (without RG contacts {e:.3})"))
+                        .unwrap_or_default(),
+                    r.safe_mode_events,
+                    r.safe_mode
+                        .first()
+                        .map(|e| format!(" (at {:.2} s: {})", e.t_s, e.reason))
+                        .unwrap_or_default(),
+                    r.fell
+                );
+                if let Some(p) = &r.log {
+                    println!("log: {}", p.display());
                 }
             }
         }

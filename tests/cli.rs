@@ -404,3 +404,24 @@ fn export_writes_onnx_and_parity_vectors_and_refuses_bad_input() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn deploy_refuses_bad_input_in_one_line() {
+    fails_with(
+        &["deploy", "--sim", "--policy", "no.safetensors"],
+        "no.safetensors: cannot read checkpoint",
+    );
+    fails_with(
+        &["deploy", "--sim", "--policy", "no.safetensors", "--fault", "melt:1"],
+        "unknown fault 'melt'",
+    );
+    fails_with(
+        &["deploy", "--sim", "--duration", "0"],
+        "--duration: must be in [0.1, 3600] s, got 0",
+    );
+    fails_with(
+        &["deploy", "--sim", "--command", "1,0"],
+        "--command 1,0: expected three numbers",
+    );
+    fails_with(&["deploy", "--policy", "x"], "--sim");
+}

@@ -31,7 +31,9 @@ use rapier3d::prelude::*;
 
 use crate::config::SimConfig;
 use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
-pub use actuator::Actuator;
+pub use actuator::{Actuator, MotorGains};
+/// The math types of the simulator's readouts (glam, f32).
+pub use rapier3d::prelude::{Rotation, Vector};
 pub use sensors::{SensorFrame, SensorHistory};
 pub use terrain::Terrain;
 
@@ -129,6 +131,8 @@ pub struct Sim {
     #[serde(skip)]
     terrain: Terrain,
     q_target: [f32; NUM_JOINTS],
+    /// A driver's full per-joint commands (deploy); `None`: the PD on `q_target` (training).
+    motor_commands: Option<[MotorGains; NUM_JOINTS]>,
     q_lower: [f32; NUM_JOINTS],
     q_upper: [f32; NUM_JOINTS],
     tau: [f32; NUM_JOINTS],
@@ -335,6 +339,7 @@ impl Sim {
             ground,
             terrain,
             q_target: [0.0; NUM_JOINTS],
+            motor_commands: None,
             q_lower,
             q_upper,
             tau: [0.0; NUM_JOINTS],
@@ -483,10 +488,17 @@ impl Sim {
 
     /// Sets the PD targets q̂ (rad), clamped to the joint limits.
     pub fn set_q_target(&mut self, q_target: &[f32; NUM_JOINTS]) {
+        self.motor_commands = None;
         let limits = self.q_lower.iter().zip(&self.q_upper);
         for ((t, q), (lo, hi)) in self.q_target.iter_mut().zip(q_target).zip(limits) {
             *t = q.clamp(*lo, *hi);
         }
+    }
+
+    /// Drives every joint by a motor command (q_des, q̇_des, kp, kd, τ_ff) from now on, as a
+    /// hardware motor controller would; [`Sim::set_q_target`] returns to the config's PD.
+    pub fn set_motor_commands(&mut self, c: &[MotorGains; NUM_JOINTS]) {
+        self.motor_commands = Some(*c);
     }
 
     pub fn q_target(&self) -> &[f32; NUM_JOINTS] {
@@ -571,9 +583,14 @@ impl Sim {
             let (q, qd, a) = self.joint_q_qd(j);
             frame.q_rad[j] = q;
             frame.qd_rad_s[j] = qd;
-            self.tau[j] = self
-                .actuator
-                .torque(self.q_target[j], q, qd, self.motor_strength[j]);
+            self.tau[j] = match &self.motor_commands {
+                None => self
+                    .actuator
+                    .torque(self.q_target[j], q, qd, self.motor_strength[j]),
+                Some(c) => self
+                    .actuator
+                    .torque_command(&c[j], q, qd, self.motor_strength[j]),
+            };
             self.abs_tau_sum[j] += self.tau[j].abs();
             *axis = a;
         }

@@ -1,0 +1,47 @@
+//! The interface between the deploy loop and a robot: Mini-Cheetah-like messages and the
+//! trait a hardware driver implements (the mock in [`super::mock`] is the other one).
+
+use crate::robot::NUM_JOINTS;
+
+/// One joint's command to its motor controller, which closes the PD loop itself:
+/// τ = kp (q_des − q) + kd (q̇_des − q̇) + τ_ff.
+pub type MotorCommand = crate::sim::MotorGains;
+
+/// An IMU sample, body frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ImuSample {
+    /// Orientation body → world as (w, x, y, z).
+    pub quat_wxyz: [f32; 4],
+    pub gyro_rad_s: [f32; 3],
+    /// Specific force (m/s²): a − g in the body frame, about +9.81 up when at rest.
+    pub accel_m_s2: [f32; 3],
+    /// When the IMU sampled (s, driver clock).
+    pub stamp_s: f64,
+}
+
+/// What the robot reports each control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SensorFrame {
+    /// When the encoders were sampled (s, driver clock).
+    pub stamp_s: f64,
+    pub q_rad: [f32; NUM_JOINTS],
+    pub qd_rad_s: [f32; NUM_JOINTS],
+    /// `None` when the IMU sample was lost.
+    pub imu: Option<ImuSample>,
+}
+
+/// A driver-level failure (lost link, hardware error): the loop goes to safe mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriverFault(pub String);
+
+/// A robot the 100 Hz loop can drive: a mock now, hardware later.
+pub trait Driver {
+    /// The driver clock (s).
+    fn now_s(&self) -> f64;
+    /// The newest sensor frame, or `None` if none arrived this period.
+    fn read(&mut self) -> Result<Option<SensorFrame>, DriverFault>;
+    /// Sends one command per joint, legs FR, FL, RR, RL × (ab/ad, hip, knee).
+    fn write(&mut self, cmd: &[MotorCommand; NUM_JOINTS]) -> Result<(), DriverFault>;
+    /// Waits for (hardware) or simulates (mock) one control period of `dt_s`.
+    fn advance(&mut self, dt_s: f64) -> Result<(), DriverFault>;
+}

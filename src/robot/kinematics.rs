@@ -1,0 +1,64 @@
+//! Leg kinematics from the robot model alone (no simulator): foot positions and velocities
+//! in the body frame, as a state estimator on hardware computes them.
+
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::{JOINTS_PER_LEG, NUM_LEGS, RobotModel};
+
+/// Step of the central differences of [`Kinematics::foot_vel_body`] (rad).
+const FD_STEP_RAD: f64 = 1e-6;
+
+/// A joint's fixed frame in its parent and its axis.
+type JointFrame = (Isometry3<f64>, Unit<Vector3<f64>>);
+
+/// Each leg's joint frames (parent → joint origin, axis) and foot centre in the shank.
+#[derive(Clone, Debug)]
+pub struct Kinematics {
+    legs: [[JointFrame; JOINTS_PER_LEG]; NUM_LEGS],
+    feet: [Point3<f64>; NUM_LEGS],
+}
+
+impl Kinematics {
+    pub fn new(model: &RobotModel) -> Self {
+        let legs = std::array::from_fn(|l| {
+            std::array::from_fn(|k| {
+                let j = &model.legs[l].joints[k];
+                let o = j.origin;
+                let t = Translation3::new(o.xyz_m[0], o.xyz_m[1], o.xyz_m[2]);
+                let r = UnitQuaternion::from_euler_angles(o.rpy_rad[0], o.rpy_rad[1], o.rpy_rad[2]);
+                let axis = Unit::new_normalize(Vector3::new(j.axis[0], j.axis[1], j.axis[2]));
+                (Isometry3::from_parts(t, r), axis)
+            })
+        });
+        let feet = std::array::from_fn(|l| Point3::from(model.legs[l].foot.center_in_shank_m));
+        Kinematics { legs, feet }
+    }
+
+    /// Foot centre of `leg` in the body (trunk) frame for its joint angles `q` (rad).
+    pub fn foot_pos_body(&self, leg: usize, q: [f64; JOINTS_PER_LEG]) -> Vector3<f64> {
+        let mut pose = Isometry3::identity();
+        for (k, (origin, axis)) in self.legs[leg].iter().enumerate() {
+            pose = pose * origin * UnitQuaternion::from_axis_angle(axis, q[k]);
+        }
+        (pose * self.feet[leg]).coords
+    }
+
+    /// Foot velocity relative to the trunk, in the body frame: J(q) q̇ by central differences.
+    pub fn foot_vel_body(
+        &self,
+        leg: usize,
+        q: [f64; JOINTS_PER_LEG],
+        qd: [f64; JOINTS_PER_LEG],
+    ) -> Vector3<f64> {
+        let mut v = Vector3::zeros();
+        for k in 0..JOINTS_PER_LEG {
+            let (mut a, mut b) = (q, q);
+            a[k] += FD_STEP_RAD;
+            b[k] -= FD_STEP_RAD;
+            let column =
+                (self.foot_pos_body(leg, a) - self.foot_pos_body(leg, b)) / (2.0 * FD_STEP_RAD);
+            v += column * qd[k];
+        }
+        v
+    }
+}

@@ -1,0 +1,253 @@
+//! Deployment: leg kinematics against the simulator, the Kalman estimator on a scripted trot,
+//! the deploy loop's faults and safe mode, and the MCAP log read back with the mcap crate.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rhyloc::config::{Config, SimConfig, TerrainKind};
+use rhyloc::deploy::estimator::{Estimator, EstimatorConfig, EstimatorInput};
+use rhyloc::deploy::{self, DeployOptions, TimedCommand};
+use rhyloc::robot::kinematics::Kinematics;
+use rhyloc::robot::{NUM_JOINTS, NUM_LEGS};
+use rhyloc::scenario::{Gait, gait_targets};
+use rhyloc::sim::{Sim, Terrain, Vector};
+
+mod common;
+
+fn model() -> rhyloc::robot::RobotModel {
+    rhyloc::robot::urdf::load(&rhyloc::default_urdf_path()).unwrap()
+}
+
+fn quat(r: rhyloc::sim::Rotation) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        r.w as f64, r.x as f64, r.y as f64, r.z as f64,
+    ))
+}
+
+fn v3(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+#[test]
+fn leg_kinematics_put_the_feet_where_the_simulator_has_them() {
+    let m = model();
+    let kin = Kinematics::new(&m);
+    let mut sim = Sim::new(&m, &SimConfig::default(), Terrain::Flat);
+    let mut worst = 0.0f64;
+    for k in 0..5 {
+        let q: [f32; NUM_JOINTS] = std::array::from_fn(|j| {
+            let base = [0.0, -0.8, 1.6][j % 3];
+            base + 0.3 * ((k * 7 + j) as f32 * 1.3).sin()
+        });
+        sim.reset(Vector::ZERO, 0.4 * k as f32, &q, 0.3);
+        let s = sim.state();
+        let r = quat(s.base_rot_world);
+        for l in 0..NUM_LEGS {
+            let want = r.inverse() * (v3(s.foot_pos_world_m[l]) - v3(s.base_pos_world_m));
+            let ql = [q[3 * l], q[3 * l + 1], q[3 * l + 2]].map(|v| v as f64);
+            worst = worst.max((kin.foot_pos_body(l, ql) - want).norm());
+        }
+    }
+    assert!(worst < 1e-4, "feet differ by {worst} m");
+}
+
+/// Feeds the estimator the simulator's exact IMU and joint readings while the scripted trot
+/// walks; `contacts` chooses what it is told about the feet.
+fn estimator_error_on_trot(with_contacts: bool, accel_bias: f64) -> f64 {
+    let m = model();
+    let cfg = SimConfig::default();
+    let mut sim = Sim::new(&m, &cfg, Terrain::Flat);
+    let s0 = sim.state();
+    let q0 = s0.q_rad.map(|v| v as f64);
+    let mut est = Estimator::new(
+        EstimatorConfig::default(),
+        Kinematics::new(&m),
+        s0.base_pos_world_m.z as f64,
+        quat(s0.base_rot_world),
+        &q0,
+    );
+    let dt = 0.01;
+    let mut v_prev = v3(s0.base_lin_vel_world);
+    let (mut err, mut n) = (0.0, 0);
+    for k in 0..600 {
+        let s = sim.state();
+        sim.set_q_target(&gait_targets(Gait::Trot, s.time_s, &s));
+        sim.step_n(20);
+        let s = sim.state();
+        let r = quat(s.base_rot_world);
+        let v = v3(s.base_lin_vel_world);
+        let a_world = (v - v_prev) / dt;
+        v_prev = v;
+        let accel_body =
+            r.inverse() * (a_world + Vector3::new(0.0, 0.0, 9.81)) + Vector3::repeat(accel_bias);
+        let contact_phase: [Option<f64>; NUM_LEGS] =
+            std::array::from_fn(|l| s.foot_contact[l].then_some(0.5));
+        est.step(&EstimatorInput {
+            dt_s: dt,
+            orientation: r,
+            gyro_body: v3(s.base_ang_vel_body),
+            accel_body,
+            q: &s.q_rad.map(|v| v as f64),
+            qd: &s.qd_rad_s.map(|v| v as f64),
+            contact_phase: with_contacts.then_some(contact_phase),
+        });
+        if k >= 100 {
+            let vb = r.inverse() * est.velocity_world();
+            err += (vb.x - s.base_lin_vel_body.x as f64).abs();
+            n += 1;
+        }
+    }
+    err / n as f64
+}
+
+#[test]
+fn the_estimator_tracks_a_trot_with_contacts_and_drifts_without() {
+    let with = estimator_error_on_trot(true, 0.05);
+    let without = estimator_error_on_trot(false, 0.05);
+    assert!(with < 0.1, "with contacts: {with} m/s");
+    assert!(
+        without > 2.0 * with,
+        "without contacts {without} vs with {with}"
+    );
+}
+
+fn opts(policy: &std::path::Path, faults: &[&str], seconds: f64) -> DeployOptions {
+    DeployOptions {
+        policy: policy.to_path_buf(),
+        schedule: vec![TimedCommand {
+            t_s: 0.0,
+            command: [0.5, 0.0, 0.0],
+        }],
+        duration_s: seconds,
+        log: None,
+        no_rg_contacts: false,
+        compare_estimators: true,
+        realtime: false,
+        terrain: TerrainKind::Flat,
+        friction: None,
+        drag: None,
+        faults: faults
+            .iter()
+            .map(|f| deploy::parse_fault(f).unwrap())
+            .collect(),
+        seed: 1,
+    }
+}
+
+fn policy(dir: &std::path::Path) -> std::path::PathBuf {
+    let ck = common::checkpoint(Config::default(), 60);
+    let p = dir.join("policy.safetensors");
+    ck.save(&p).unwrap();
+    p
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("rhyloc-deploy-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
+    let dir = tmp("faults");
+    let p = policy(&dir);
+    let m = model();
+    // 10 % lost IMU frames: held over, counted, no safe mode from drops this short.
+    let r = deploy::run(&opts(&p, &["imu-drop:0.1"], 3.0), &m).unwrap();
+    assert!(r.imu_frames_dropped > 10, "{r:?}");
+    assert!(
+        r.safe_mode.iter().all(|e| !e.reason.contains("IMU")),
+        "{r:?}"
+    );
+    // A stuck encoder is found within 10 periods of its onset.
+    let r = deploy::run(&opts(&p, &["encoder-stuck:FR_knee@1"], 3.0), &m).unwrap();
+    let e = r
+        .safe_mode
+        .iter()
+        .find(|e| e.reason.contains("encoder FR_knee stuck"))
+        .unwrap_or_else(|| panic!("{r:?}"));
+    assert!(e.t_s >= 1.0 && e.t_s < 1.2, "{e:?}");
+    assert_eq!(r.safe_mode_events, 1, "latched: one event");
+    // A 100 ms latency spike makes the frames stale: safe mode, said why.
+    let r = deploy::run(&opts(&p, &["latency-spike:100@1"], 3.0), &m).unwrap();
+    assert!(
+        r.safe_mode
+            .first()
+            .is_some_and(|e| e.reason.contains("stale") && e.t_s >= 1.0 && e.t_s < 1.1),
+        "{r:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_mcap_log_reads_back_with_every_channel_and_monotonic_time() {
+    let dir = tmp("mcap");
+    let p = policy(&dir);
+    let log = dir.join("run.mcap");
+    let mut o = opts(&p, &["imu-drop:0.2", "encoder-stuck:RL_hip@1.5"], 2.0);
+    o.log = Some(log.clone());
+    let r = deploy::run(&o, &model()).unwrap();
+    assert_eq!(r.log.as_deref(), Some(log.as_path()));
+    let bytes = std::fs::read(&log).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    let mut last = 0u64;
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        assert!(
+            msg.log_time >= last,
+            "time went back on {}",
+            msg.channel.topic
+        );
+        last = msg.log_time;
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        if msg.channel.topic == "/tf" {
+            let schema = msg.channel.schema.as_ref().unwrap();
+            assert_eq!(schema.name, "foxglove.FrameTransform");
+            assert_eq!(schema.encoding, "jsonschema");
+            assert!(v["translation"]["z"].as_f64().unwrap().is_finite(), "{v}");
+            assert!(v["timestamp"]["nsec"].is_u64());
+        }
+        *counts.entry(msg.channel.topic.clone()).or_default() += 1;
+    }
+    for (topic, _) in deploy::log::TOPICS {
+        assert!(
+            counts.get(topic).copied().unwrap_or(0) > 0,
+            "{topic} empty: {counts:?}"
+        );
+    }
+    // One message per control period on the state topics.
+    assert!(counts["/joint_states"] >= 190, "{counts:?}");
+    assert!(last >= 1_900_000_000);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_deploy_input_is_refused_with_what_is_wrong() {
+    for (arg, want) in [
+        ("imu-drop:1.5", "probability must be in [0, 1]"),
+        ("encoder-stuck:XX_knee", "unknown joint 'XX_knee'"),
+        ("encoder-stuck:12", "joint index must be 0–11"),
+        ("latency-spike:abc", "'abc' is not a number"),
+        ("melt:1", "unknown fault 'melt'"),
+        ("imu-drop", "expected KIND:VALUE"),
+    ] {
+        let e = deploy::parse_fault(arg).unwrap_err().to_string();
+        assert!(e.contains(want) && e.contains(arg), "{arg}: {e}");
+    }
+    assert!(deploy::parse_drag("-20,0@2-5").is_ok());
+    let e = deploy::parse_drag("-20@2-5").unwrap_err().to_string();
+    assert!(e.contains("FX,FY@T0-T1"), "{e}");
+    assert!(deploy::parse_drag("1,0@5-2").is_err());
+    assert!(deploy::parse_command("1,0").is_err());
+    let dir = tmp("sched");
+    let f = dir.join("s.txt");
+    std::fs::write(&f, "# t vx vy wz\n0 0.5 0 0\n2, 1.0, 0, 0.3\n").unwrap();
+    let s = deploy::read_schedule(&f).unwrap();
+    assert_eq!(s.len(), 2);
+    assert_eq!(s[1].command, [1.0, 0.0, 0.3]);
+    std::fs::write(&f, "0 0.5 0 0\n0 1 0 0\n").unwrap();
+    let e = deploy::read_schedule(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("s.txt") && e.contains("line 2") && e.contains("increase"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
