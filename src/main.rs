@@ -78,11 +78,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Evaluate a policy: tracking errors, falls and trot score of its deterministic actions.
+    /// Evaluate a policy (tracking errors, falls, trot score; with --out the paper's figures)
+    /// or training runs (--run: learning curves).
     Eval {
         /// A checkpoint written by `rhyloc train`
+        #[arg(long, required_unless_present = "run", conflicts_with = "run")]
+        checkpoint: Option<PathBuf>,
+        /// A training run's folder (repeatable): learning curves of its checkpoints
         #[arg(long)]
-        checkpoint: PathBuf,
+        run: Vec<PathBuf>,
+        /// Write CSV + PNG figures here (command tracking, gait verdict, foot trajectory,
+        /// stride; or learning curves with --run)
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Ground: flat or hills
         #[arg(long, default_value = "flat")]
         terrain: TerrainKind,
@@ -295,6 +303,8 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Eval {
             checkpoint,
+            run,
+            out,
             terrain,
             pushes,
             seconds,
@@ -307,8 +317,55 @@ fn run(cli: Cli) -> Result<(), Error> {
                     format!("must be in [2, 3600], got {seconds}"),
                 ));
             }
+            if !run.is_empty() {
+                let out = out.unwrap_or_else(|| PathBuf::from("eval"));
+                let (points, files) = rhyloc::eval::figures::learning_curves(&run, &out)?;
+                if json {
+                    println!("{}", serde_json::to_string(&points).expect("serialisable"));
+                } else {
+                    for f in files {
+                        println!("wrote {}", f.display());
+                    }
+                }
+                return Ok(());
+            }
+            let checkpoint = checkpoint.expect("clap requires --checkpoint without --run");
             let ck = rhyloc::ppo::checkpoint::Checkpoint::load(&checkpoint)?;
             let model = load_robot(urdf)?;
+            if let Some(out) = out {
+                let pool = rhyloc::sim::parallel::pinned_pool(0);
+                let f =
+                    rhyloc::eval::figures::policy_figures(&ck.ac, &ck.config, &model, &out, &pool)?;
+                let json_path = out.join("figures.json");
+                rhyloc::ppo::checkpoint::write_atomic(
+                    &json_path,
+                    serde_json::to_string_pretty(&f)
+                        .expect("serialisable")
+                        .as_bytes(),
+                )?;
+                if json {
+                    println!("{}", serde_json::to_string(&f).expect("serialisable"));
+                } else {
+                    for t in &f.tracking {
+                        println!("tracking {}: mean error {:.3}", t.axis, t.mean_abs_error);
+                    }
+                    println!(
+                        "gait: {:?}{}",
+                        f.gait.verdict,
+                        f.gait.leg.map(|l| format!(" ({l})")).unwrap_or_default()
+                    );
+                    for l in &f.gait.legs {
+                        println!(
+                            "  {}: duty {:.2}, swing clearance {:.3} m, {} touchdowns",
+                            l.leg, l.duty_factor, l.swing_clearance_m, l.touchdowns
+                        );
+                    }
+                    for p in f.files.iter().chain([&json_path]) {
+                        println!("wrote {}", p.display());
+                    }
+                }
+                return Ok(());
+            }
             let setup = rhyloc::eval::EvalSetup {
                 terrain,
                 pushes,

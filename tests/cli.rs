@@ -412,7 +412,14 @@ fn deploy_refuses_bad_input_in_one_line() {
         "no.safetensors: cannot read checkpoint",
     );
     fails_with(
-        &["deploy", "--sim", "--policy", "no.safetensors", "--fault", "melt:1"],
+        &[
+            "deploy",
+            "--sim",
+            "--policy",
+            "no.safetensors",
+            "--fault",
+            "melt:1",
+        ],
         "unknown fault 'melt'",
     );
     fails_with(
@@ -424,4 +431,67 @@ fn deploy_refuses_bad_input_in_one_line() {
         "--command 1,0: expected three numbers",
     );
     fails_with(&["deploy", "--policy", "x"], "--sim");
+}
+
+#[test]
+fn eval_out_writes_every_figure_and_run_writes_learning_curves() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-figs-{}", std::process::id()));
+    train_quick(&dir, "1");
+    let out = dir.join("figs");
+    let r = succeeds(&[
+        "eval",
+        "--checkpoint",
+        dir.join("last.safetensors").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let verdict = v["gait"]["verdict"].as_str().unwrap();
+    assert!(
+        ["success", "failure_dragging", "failure_hanging"].contains(&verdict),
+        "{v}"
+    );
+    for f in [
+        "command_tracking.csv",
+        "command_tracking.png",
+        "gait.json",
+        "gait.csv",
+        "foot_trajectory.csv",
+        "foot_trajectory.png",
+        "stride.csv",
+        "stride.png",
+        "figures.json",
+    ] {
+        let p = out.join(f);
+        let bytes = std::fs::read(&p).unwrap_or_else(|_| panic!("{f} missing"));
+        if f.ends_with(".png") {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f} is not a PNG");
+            assert!(bytes.len() > 10_000, "{f}: {} bytes", bytes.len());
+        }
+    }
+    let tracking = std::fs::read_to_string(out.join("command_tracking.csv")).unwrap();
+    // 8 + 9 + 9 commands × 5 repeats, plus the header.
+    assert_eq!(tracking.lines().count(), 1 + 26 * 5);
+    // Learning curves of the run (its tracking.csv has the one checkpoint's row).
+    let curves = dir.join("curves");
+    succeeds(&[
+        "eval",
+        "--run",
+        dir.to_str().unwrap(),
+        "--run",
+        dir.to_str().unwrap(),
+        "--out",
+        curves.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(curves.join("learning_curves.csv")).unwrap();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!((row[0], row[1], row[2]), ("rhy_inc", "1", "2"), "{csv}");
+    assert_eq!(row[4], "0.00000", "two copies of one run: no spread");
+    assert!(curves.join("learning_curves.png").exists());
+    fails_with(
+        &["eval", "--run", "no/such/run"],
+        "no/such/run/config.toml: cannot read",
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -152,6 +152,11 @@ impl Env {
         &self.rhythm
     }
 
+    /// Simulated time at which this episode started (s).
+    pub fn episode_start_s(&self) -> f64 {
+        self.episode_start_s
+    }
+
     pub fn command(&self) -> [f32; 3] {
         self.command
     }

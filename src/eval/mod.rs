@@ -2,6 +2,10 @@
 //! policy on fixed commands (SPEC.md §6). `ppo::tracking` (the learning-curve measure) and
 //! `rhyloc eval` both run their episodes through [`run_episode`].
 
+pub mod figures;
+pub mod gait;
+pub mod plot;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -51,6 +55,20 @@ pub fn trot_score(contacts: &[[bool; NUM_LEGS]]) -> f64 {
     (diagonal - lateral).clamp(0.0, 1.0)
 }
 
+/// What happened at every policy step of the scored window of an episode.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    pub t_s: Vec<f64>,
+    /// Base velocity (body frame): vx, vy (m/s), ωz (rad/s).
+    pub vel_body: Vec<[f32; 3]>,
+    pub contacts: Vec<[bool; NUM_LEGS]>,
+    pub foot_height_m: Vec<[f32; NUM_LEGS]>,
+    /// Each foot relative to the base in the body frame (m).
+    pub foot_body_m: Vec<[[f32; 3]; NUM_LEGS]>,
+    pub rg_phase: Vec<[f32; NUM_LEGS]>,
+    pub rg_freq_hz: Vec<[f32; NUM_LEGS]>,
+}
+
 /// Runs one episode of the deterministic policy under `command`.
 pub fn run_episode(
     ac: &ActorCritic,
@@ -60,6 +78,18 @@ pub fn run_episode(
     command: [f32; 3],
     index: u64,
 ) -> EpisodeResult {
+    run_episode_traced(ac, cfg, model, setup, command, index).0
+}
+
+/// [`run_episode`], also returning the [`Trace`] of its scored window.
+pub fn run_episode_traced(
+    ac: &ActorCritic,
+    cfg: &Config,
+    model: &RobotModel,
+    setup: &EvalSetup,
+    command: [f32; 3],
+    index: u64,
+) -> (EpisodeResult, Trace) {
     let mut c = cfg.clone();
     c.env.noise.enabled = false;
     c.env.randomization.enabled = false;
@@ -77,7 +107,7 @@ pub fn run_episode(
     let steps = (setup.episode_s / c.env.policy_dt_s).round() as usize;
     let from = (setup.score_from_s / c.env.policy_dt_s).round() as usize;
     let (mut ex, mut ew, mut n, mut fell) = (0.0f64, 0.0f64, 0usize, false);
-    let mut contacts = Vec::with_capacity(steps);
+    let mut tr = Trace::default();
     for t in 0..steps {
         env.observe(&p, &mut obs);
         let a = ac.act_mean(&obs, &mut s).to_vec();
@@ -87,7 +117,20 @@ pub fn run_episode(
             ex += (st.base_lin_vel_body.x - command[0]).abs() as f64;
             ew += (st.base_ang_vel_body.z - command[2]).abs() as f64;
             n += 1;
-            contacts.push(st.foot_contact);
+            tr.t_s.push(st.time_s - env.episode_start_s());
+            tr.vel_body.push([
+                st.base_lin_vel_body.x,
+                st.base_lin_vel_body.y,
+                st.base_ang_vel_body.z,
+            ]);
+            tr.contacts.push(st.foot_contact);
+            tr.foot_height_m.push(st.foot_height_m);
+            let inv = st.base_rot_world.inverse();
+            tr.foot_body_m.push(std::array::from_fn(|l| {
+                (inv * (st.foot_pos_world_m[l] - st.base_pos_world_m)).to_array()
+            }));
+            tr.rg_phase.push(env.rhythm().phase);
+            tr.rg_freq_hz.push(env.rhythm().freq_hz);
         }
         if r.terminated {
             fell = true;
@@ -95,13 +138,14 @@ pub fn run_episode(
         }
     }
     let n = n.max(1) as f64;
-    EpisodeResult {
+    let result = EpisodeResult {
         command,
         e_vx: ex / n,
         e_wz: ew / n,
         fell,
-        trot_score: trot_score(&contacts),
-    }
+        trot_score: trot_score(&tr.contacts),
+    };
+    (result, tr)
 }
 
 /// Runs `commands` in parallel on `pool`, episode i with random stream i.

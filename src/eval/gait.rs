@@ -1,0 +1,79 @@
+//! The gait verdict of the paper's Fig. 3: success, or Failure I (a leg dragging: it never
+//! clears the ground) or Failure II (a leg hanging: it never touches down), from each leg's
+//! duty factor and swing clearance over an episode.
+
+use serde::Serialize;
+
+use crate::robot::{LEG_NAMES, NUM_LEGS};
+
+/// A leg whose foot never rises above this (m) while out of contact is dragging (the
+/// reward's foot-clearance threshold).
+pub const CLEARANCE_MIN_M: f32 = 0.01;
+/// A leg in contact at least this share of the time never lifts: dragging.
+pub const DUTY_DRAGGING: f64 = 0.97;
+/// A leg in contact at most this share of the time never touches down: hanging.
+pub const DUTY_HANGING: f64 = 0.03;
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LegGait {
+    pub leg: &'static str,
+    /// Share of the time in contact.
+    pub duty_factor: f64,
+    /// Highest foot height above the ground while out of contact (m); 0 if never out.
+    pub swing_clearance_m: f64,
+    pub touchdowns: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Success,
+    FailureDragging,
+    FailureHanging,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GaitReport {
+    pub verdict: Verdict,
+    /// The leg that failed, if one did.
+    pub leg: Option<&'static str>,
+    pub legs: Vec<LegGait>,
+}
+
+/// Classifies per-step contacts and foot heights (m) of one episode.
+pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]) -> GaitReport {
+    assert_eq!(
+        contacts.len(),
+        foot_height_m.len(),
+        "one height per contact sample"
+    );
+    let n = contacts.len().max(1) as f64;
+    let legs: Vec<LegGait> = (0..NUM_LEGS)
+        .map(|l| {
+            let down = contacts.iter().filter(|c| c[l]).count();
+            let clearance = contacts
+                .iter()
+                .zip(foot_height_m)
+                .filter(|(c, _)| !c[l])
+                .map(|(_, h)| h[l])
+                .fold(0.0f32, f32::max);
+            let touchdowns = contacts.windows(2).filter(|w| !w[0][l] && w[1][l]).count();
+            LegGait {
+                leg: LEG_NAMES[l],
+                duty_factor: down as f64 / n,
+                swing_clearance_m: clearance as f64,
+                touchdowns,
+            }
+        })
+        .collect();
+    let hanging = legs.iter().find(|g| g.duty_factor <= DUTY_HANGING);
+    let dragging = legs
+        .iter()
+        .find(|g| g.duty_factor >= DUTY_DRAGGING || g.swing_clearance_m < CLEARANCE_MIN_M as f64);
+    let (verdict, leg) = match (hanging, dragging) {
+        (Some(g), _) => (Verdict::FailureHanging, Some(g.leg)),
+        (None, Some(g)) => (Verdict::FailureDragging, Some(g.leg)),
+        (None, None) => (Verdict::Success, None),
+    };
+    GaitReport { verdict, leg, legs }
+}

@@ -1,0 +1,160 @@
+//! PNG charts with plotters' bitmap backend and an embedded font (DejaVu Sans, in
+//! `assets/fonts/`), so no system fonts are needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::error::Error;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the embedded font is a valid TTF"));
+    });
+}
+
+/// One series of a chart: a line (with an optional ± band) or points.
+#[derive(Clone, Debug, Default)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    /// Half-width of a shaded band around each point (same length as `points`).
+    pub spread: Option<Vec<f64>>,
+    /// Draw markers only.
+    pub scatter: bool,
+}
+
+/// One panel of a figure.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Draw the y = x line (commanded against achieved).
+    pub diagonal: bool,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+fn draw_err(path: &Path) -> impl Fn(String) -> Error + '_ {
+    move |e| Error::invalid(path.display().to_string(), format!("cannot draw: {e}"))
+}
+
+/// Draws `panels` side by side into a PNG of `width` × `height` pixels (through a temporary
+/// file, renamed into place).
+pub fn save_png(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Error> {
+    let tmp = path.with_extension("tmp.png");
+    draw(&tmp, panels, width, height)?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: "cannot rename plot into place".into(),
+        source: e,
+    })
+}
+
+fn draw(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Error> {
+    register_font();
+    let err = draw_err(path);
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let xs = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0));
+        let (x0, x1) = range(xs);
+        let ys = panel.series.iter().flat_map(|s| {
+            let sp = s.spread.clone().unwrap_or_default();
+            s.points.iter().enumerate().flat_map(move |(i, p)| {
+                let d = sp.get(i).copied().unwrap_or(0.0);
+                [p.1 - d, p.1 + d]
+            })
+        });
+        let (mut y0, mut y1) = range(ys);
+        if panel.diagonal {
+            y0 = y0.min(x0);
+            y1 = y1.max(x1);
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        if panel.diagonal {
+            let lo = x0.max(y0);
+            let hi = x1.min(y1);
+            chart
+                .draw_series(LineSeries::new([(lo, lo), (hi, hi)], BLACK.mix(0.4)))
+                .map_err(|e| err(e.to_string()))?
+                .label("commanded = achieved")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
+        }
+        for (k, s) in panel.series.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            if let Some(sp) = &s.spread {
+                let upper = s.points.iter().zip(sp).map(|(p, d)| (p.0, p.1 + d));
+                let lower = s.points.iter().zip(sp).rev().map(|(p, d)| (p.0, p.1 - d));
+                let poly: Vec<(f64, f64)> = upper.chain(lower).collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.2).filled())))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+            let drawn = if s.scatter {
+                chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled())))
+            } else {
+                chart.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+            };
+            drawn
+                .map_err(|e| err(e.to_string()))?
+                .label(&s.name)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))
+}

@@ -1,0 +1,65 @@
+//! Evaluation: the gait classifier on constructed contact sequences, and the figure files.
+
+use rhyloc::eval::gait::{Verdict, classify};
+
+/// `steps` samples of a gait where leg l is down while (t / period + offset[l]) mod 1 < duty[l];
+/// lifted feet rise to `lift[l]` metres.
+fn gait(offset: [f64; 4], duty: [f64; 4], lift: [f32; 4]) -> (Vec<[bool; 4]>, Vec<[f32; 4]>) {
+    let (steps, period) = (400, 40.0);
+    let mut c = Vec::new();
+    let mut h = Vec::new();
+    for t in 0..steps {
+        let down: [bool; 4] =
+            std::array::from_fn(|l| ((t as f64 / period + offset[l]) % 1.0) < duty[l]);
+        c.push(down);
+        h.push(std::array::from_fn(|l| if down[l] { 0.0 } else { lift[l] }));
+    }
+    (c, h)
+}
+
+#[test]
+fn a_trot_is_a_success() {
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
+    let r = classify(&c, &h);
+    assert_eq!(r.verdict, Verdict::Success, "{r:?}");
+    assert!(
+        r.legs
+            .iter()
+            .all(|l| (l.duty_factor - 0.5).abs() < 0.01 && l.touchdowns >= 9)
+    );
+    assert!((r.legs[0].swing_clearance_m - 0.06).abs() < 1e-6);
+}
+
+#[test]
+fn a_leg_that_never_leaves_the_ground_is_dragging() {
+    // RL always down.
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 1.0], [0.06; 4]);
+    let r = classify(&c, &h);
+    assert_eq!(
+        (r.verdict, r.leg),
+        (Verdict::FailureDragging, Some("RL")),
+        "{r:?}"
+    );
+    // FR lifts but scuffs: out of contact, never 1 cm up.
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.004, 0.06, 0.06, 0.06]);
+    let r = classify(&c, &h);
+    assert_eq!(
+        (r.verdict, r.leg),
+        (Verdict::FailureDragging, Some("FR")),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn a_leg_that_never_touches_down_is_hanging() {
+    // FL never down.
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.6, 0.0, 0.6, 0.6], [0.06; 4]);
+    let r = classify(&c, &h);
+    assert_eq!(
+        (r.verdict, r.leg),
+        (Verdict::FailureHanging, Some("FL")),
+        "{r:?}"
+    );
+    assert_eq!(r.legs[1].duty_factor, 0.0);
+    assert_eq!(r.legs[1].touchdowns, 0);
+}
