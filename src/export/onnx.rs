@@ -280,7 +280,9 @@ pub struct Parity {
 }
 
 /// `n` observations spread like the training data: the normaliser's mean, draws from
-/// N(mean, std²) and, last, one 8 σ out on every entry so the graph's clip is exercised.
+/// N(mean, std²) and, last, a draw with every sixth entry 8 σ out, so the graph's clip at
+/// ±5 σ is exercised (every entry out at once drives the actions to ±20, where f32
+/// rounding alone reaches 1e-5).
 pub fn parity_vectors(ac: &ActorCritic, n: usize, seed: u64) -> Parity {
     let norm = &ac.normalizer;
     let std: Vec<f64> = norm.var.iter().map(|&v| (v + norm.eps).sqrt()).collect();
@@ -294,8 +296,8 @@ pub fn parity_vectors(ac: &ActorCritic, n: usize, seed: u64) -> Parity {
                 .map(|(i, (&m, &s))| {
                     let z: f64 = match k {
                         0 => 0.0,
-                        _ if k + 1 == n && n > 2 => {
-                            if i % 2 == 0 {
+                        _ if k + 1 == n && n > 2 && i % 6 == 0 => {
+                            if i % 12 == 0 {
                                 8.0
                             } else {
                                 -8.0
