@@ -173,3 +173,27 @@ fn a_missing_or_misshapen_policy_is_refused_and_nothing_is_written() {
     assert!(!onnx.exists() && !parity_path(&onnx).exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_shipped_policy_exports_to_the_committed_onnx_and_runs_in_tract_to_1e5() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies");
+    let committed = root.join("rhy_inc.onnx");
+    let parity: Parity =
+        serde_json::from_slice(&std::fs::read(parity_path(&committed)).unwrap()).unwrap();
+    let out = run_tract(&committed, &parity.obs);
+    let diff = max_abs_diff(&out, &parity.action);
+    assert!(diff <= 1e-5, "shipped ONNX differs by {diff}");
+    // Re-exporting the shipped checkpoint gives the committed files byte for byte.
+    let dir = tmp("shipped");
+    let onnx = dir.join("rhy_inc.onnx");
+    export_onnx(&root.join("rhy_inc.safetensors"), &onnx).unwrap();
+    assert_eq!(
+        std::fs::read(&onnx).unwrap(),
+        std::fs::read(&committed).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(parity_path(&onnx)).unwrap(),
+        std::fs::read(parity_path(&committed)).unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
