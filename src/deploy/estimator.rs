@@ -67,7 +67,22 @@ pub struct Estimator {
     kin: Kinematics,
     x: SVector<f64, NX>,
     p: MatX,
+    /// Measurement matrix (constant): p − p_foot, v, foot height.
+    c: MatYX,
     gravity_world: Vector3<f64>,
+}
+
+/// y = C x: per foot p − p_foot (rows 0–11), the base velocity (12–23), the foot's z (24–27).
+fn measurement_matrix() -> MatYX {
+    let i3 = nalgebra::Matrix3::<f64>::identity();
+    let mut c = MatYX::zeros();
+    for l in 0..NUM_LEGS {
+        c.fixed_view_mut::<3, 3>(3 * l, 0).copy_from(&i3);
+        c.fixed_view_mut::<3, 3>(3 * l, 6 + 3 * l).copy_from(&(-i3));
+        c.fixed_view_mut::<3, 3>(12 + 3 * l, 3).copy_from(&i3);
+        c[(24 + l, 6 + 3 * l + 2)] = 1.0;
+    }
+    c
 }
 
 impl Estimator {
@@ -92,6 +107,7 @@ impl Estimator {
             kin,
             x,
             p: MatX::identity() * 100.0,
+            c: measurement_matrix(),
             gravity_world: Vector3::new(0.0, 0.0, -crate::sim::GRAVITY_M_S2 as f64),
         }
     }
@@ -143,14 +159,7 @@ impl Estimator {
         for i in 0..NUM_LEGS {
             rn[(24 + i, 24 + i)] = c.sensor_noise_zfoot;
         }
-        let mut cm = MatYX::zeros();
-        for l in 0..NUM_LEGS {
-            cm.fixed_view_mut::<3, 3>(3 * l, 0).copy_from(&i3);
-            cm.fixed_view_mut::<3, 3>(3 * l, 6 + 3 * l)
-                .copy_from(&(-i3));
-            cm.fixed_view_mut::<3, 3>(12 + 3 * l, 3).copy_from(&i3);
-            cm[(24 + l, 6 + 3 * l + 2)] = 1.0;
-        }
+        let cm = self.c;
         // Predict.
         let x_pred = a * self.x + b * a_world;
         let v_pred = x_pred.fixed_rows::<3>(3).into_owned();
