@@ -91,11 +91,7 @@ pub fn run(
     out: PathBuf,
     model: &RobotModel,
 ) -> Result<WalkReport, Error> {
-    std::fs::create_dir_all(&out).map_err(|e| Error::Io {
-        path: out.display().to_string(),
-        what: "cannot create the output folder".into(),
-        source: e,
-    })?;
+    crate::error::create_out_dir(&out)?;
     let curve = out.join("walk_curve.csv");
     let mut f = std::fs::File::create(&curve).map_err(|e| Error::Io {
         path: curve.display().to_string(),

@@ -39,6 +39,15 @@ pub fn read_bytes(path: &std::path::Path, what: &str) -> Result<Vec<u8>, Error> 
     })
 }
 
+/// Creates an output folder (and its parents); a failure names it.
+pub fn create_out_dir(path: &std::path::Path) -> Result<(), Error> {
+    std::fs::create_dir_all(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: "cannot create the output folder".into(),
+        source: e,
+    })
+}
+
 /// [`read_bytes`] for text.
 pub fn read_text(path: &std::path::Path, what: &str) -> Result<String, Error> {
     std::fs::read_to_string(path).map_err(|e| Error::Io {

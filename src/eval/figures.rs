@@ -107,11 +107,7 @@ pub fn policy_figures(
     out: &Path,
     pool: &rayon::ThreadPool,
 ) -> Result<PolicyFigures, Error> {
-    std::fs::create_dir_all(out).map_err(|e| Error::Io {
-        path: out.display().to_string(),
-        what: "cannot create the output folder".into(),
-        source: e,
-    })?;
+    crate::error::create_out_dir(out)?;
     let mut files = Vec::new();
     let axes: [(&'static str, &[f32], usize); 3] = [
         ("vx", &GRID_VX, 0),
@@ -133,11 +129,10 @@ pub fn policy_figures(
             .map(|(i, &(a, c, r))| {
                 let mut cmd = [0.0f32; 3];
                 cmd[axes[a].2] = c;
-                let (res, tr) = run_episode_traced(ac, cfg, model, &st, cmd, i as u64);
+                let (_, tr) = run_episode_traced(ac, cfg, model, &st, cmd, i as u64);
                 let k = axes[a].2;
                 let achieved = tr.vel_body.iter().map(|v| v[k] as f64).sum::<f64>()
                     / tr.vel_body.len().max(1) as f64;
-                let _ = res;
                 (a, c, r, achieved, mean_freq(&tr), tr)
             })
             .collect()
@@ -411,11 +406,7 @@ pub fn learning_curves(
     runs: &[PathBuf],
     out: &Path,
 ) -> Result<(Vec<CurvePoint>, Vec<PathBuf>), Error> {
-    std::fs::create_dir_all(out).map_err(|e| Error::Io {
-        path: out.display().to_string(),
-        what: "cannot create the output folder".into(),
-        source: e,
-    })?;
+    crate::error::create_out_dir(out)?;
     let mut by_mode: BTreeMap<String, Vec<Vec<TrackRow>>> = BTreeMap::new();
     for r in runs {
         let (mode, rows) = read_run(r)?;
