@@ -57,6 +57,21 @@ impl ActionMode {
         }
     }
 
+    /// The mode named `name` (`pos`, `inc`, `rhy_pos`, `rhy_inc`).
+    pub fn from_name(name: &str) -> Option<ActionMode> {
+        ActionMode::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The paper's reward coefficients c1..c4 of this mode (SPEC.md §4).
+    pub fn paper_c(self) -> [f64; 4] {
+        match self {
+            ActionMode::Pos => [0.6, 1.2, 1.2, 7.5],
+            ActionMode::Inc => [0.7, 1.0, 1.0, 1.0],
+            ActionMode::RhyPos => [0.8, 1.2, 1.2, 7.5],
+            ActionMode::RhyInc => [1.0, 1.0, 1.0, 1.0],
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             ActionMode::Pos => "pos",

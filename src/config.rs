@@ -451,6 +451,44 @@ impl Default for RewardWeights {
 }
 
 impl RewardWeights {
+    /// Weights from an array in term order (the inverse of [`RewardWeights::as_array`]).
+    pub fn from_array(w: [f64; 15]) -> Self {
+        let [
+            forward_velocity,
+            lateral_velocity,
+            angular_velocity,
+            balance,
+            twist,
+            foot_slip,
+            foot_stance,
+            foot_clear,
+            foot_z_velocity,
+            joint_constraints,
+            joint_torque,
+            joint_velocity,
+            action_smooth,
+            rg_frequency,
+            rg_phase,
+        ] = w;
+        RewardWeights {
+            forward_velocity,
+            lateral_velocity,
+            angular_velocity,
+            balance,
+            twist,
+            foot_slip,
+            foot_stance,
+            foot_clear,
+            foot_z_velocity,
+            joint_constraints,
+            joint_torque,
+            joint_velocity,
+            action_smooth,
+            rg_frequency,
+            rg_phase,
+        }
+    }
+
     /// The weights as an array in term order.
     pub fn as_array(&self) -> [f64; 15] {
         [

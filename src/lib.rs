@@ -17,6 +17,7 @@
 //! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
 //! - [`deploy`]: `rhyloc deploy --sim`: driver trait, mock robot, Kalman estimator, MCAP log
 //! - [`export`]: the actor as ONNX with parity vectors (`rhyloc export`)
+//! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
 //! - [`error`]: the error type whose messages the CLI prints
@@ -36,6 +37,7 @@ pub mod rhythm;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 
 pub use error::Error;
 

@@ -71,6 +71,10 @@ enum Command {
         /// Continue from a checkpoint
         #[arg(long)]
         resume: Option<PathBuf>,
+        /// Start --config's run from this checkpoint's networks, normaliser and optimiser
+        /// (fine-tuning: same mode and layer sizes; iterations and curriculum start afresh)
+        #[arg(long, requires = "config")]
+        init: Option<PathBuf>,
         /// Robot description [default: assets/mini_cheetah.urdf]
         #[arg(long)]
         urdf: Option<PathBuf>,
@@ -82,11 +86,15 @@ enum Command {
     /// or training runs (--run: learning curves).
     Eval {
         /// A checkpoint written by `rhyloc train`
-        #[arg(long, required_unless_present = "run", conflicts_with = "run")]
+        #[arg(long, required_unless_present_any = ["run", "sweep"], conflicts_with_all = ["run", "sweep"])]
         checkpoint: Option<PathBuf>,
         /// A training run's folder (repeatable): learning curves of its checkpoints
-        #[arg(long)]
+        #[arg(long, conflicts_with = "sweep")]
         run: Vec<PathBuf>,
+        /// A folder written by `rhyloc sweep`: the gait verdict of every job's final
+        /// checkpoint, tabulated per mode (sweep.csv, sweep_runs.csv, sweep.png)
+        #[arg(long)]
+        sweep: Option<PathBuf>,
         /// Write CSV + PNG figures here (command tracking, gait verdict, foot trajectory,
         /// stride; or learning curves with --run)
         #[arg(long)]
@@ -106,6 +114,45 @@ enum Command {
         /// Print one JSON object (with every episode) instead of text
         #[arg(long)]
         json: bool,
+    },
+    /// Plan many trainings (seeds × modes × reward-weight noise) as one `rhyloc train`
+    /// command per line of DIR/jobs.txt, for GNU parallel, xargs -P or a Slurm array; --run
+    /// runs them here.
+    Sweep {
+        /// Base configuration of every job
+        #[arg(long)]
+        config: PathBuf,
+        /// Seeds: A..B (inclusive) or a list A,B,C
+        #[arg(long, default_value = "0..9")]
+        seeds: String,
+        /// Modes to train (pos,inc,rhy_pos,rhy_inc), each with the paper's c1..c4
+        /// [default: the config's mode]
+        #[arg(long)]
+        modes: Option<String>,
+        /// Noise on the weights of --terms: w × (1 + U(-N, N)), drawn per job
+        #[arg(long, default_value_t = 0.0)]
+        reward_weight_noise: f64,
+        /// Reward terms (1-based) the noise applies to
+        #[arg(long, default_value = "6,7,8")]
+        terms: String,
+        /// Weight draws per seed and mode (with --reward-weight-noise)
+        #[arg(long, default_value_t = 1)]
+        variants: usize,
+        /// Iterations of every job (overrides ppo.iterations)
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Output folder: jobs.txt, sweep.json, configs/, runs/, logs/
+        #[arg(long)]
+        out: PathBuf,
+        /// The rhyloc executable the job lines call [default: this one]
+        #[arg(long)]
+        bin: Option<String>,
+        /// Run the jobs here after writing them
+        #[arg(long)]
+        run: bool,
+        /// Jobs at a time with --run (each gets its share of the cores)
+        #[arg(short = 'j', long = "jobs", default_value_t = 1)]
+        jobs: usize,
     },
     /// Time to walk: train RHY+INC from scratch on the walking task until the walking
     /// criterion is met twice in a row (or the budget runs out).
@@ -272,6 +319,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             seed,
             iterations,
             resume,
+            init,
             urdf,
             quiet,
         } => {
@@ -279,7 +327,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                 return Err(Error::invalid("--iterations", "must be at least 1"));
             }
             let start = match (config, resume) {
-                (Some(c), None) => Start::Fresh(Box::new(Config::load(&c)?)),
+                (Some(c), None) => {
+                    let config = Box::new(Config::load(&c)?);
+                    match init {
+                        Some(from) => Start::Init { config, from },
+                        None => Start::Fresh(config),
+                    }
+                }
                 (None, Some(r)) => Start::Resume(r),
                 _ => unreachable!("clap enforces exactly one of --config and --resume"),
             };
@@ -304,6 +358,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Eval {
             checkpoint,
             run,
+            sweep,
             out,
             terrain,
             pushes,
@@ -316,6 +371,32 @@ fn run(cli: Cli) -> Result<(), Error> {
                     "--seconds",
                     format!("must be in [2, 3600], got {seconds}"),
                 ));
+            }
+            if let Some(dir) = sweep {
+                let out = out.unwrap_or_else(|| dir.clone());
+                let model = load_robot(urdf)?;
+                let pool = rhyloc::sim::parallel::pinned_pool(0);
+                let t = rhyloc::eval::sweep_table::sweep_table(&dir, &out, &model, &pool)?;
+                if json {
+                    println!("{}", serde_json::to_string(&t).expect("serialisable"));
+                } else {
+                    println!("mode      jobs  success  dragging  hanging  unfinished");
+                    for m in &t.modes {
+                        println!(
+                            "{:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>10}",
+                            m.mode,
+                            m.jobs,
+                            m.success,
+                            m.failure_dragging,
+                            m.failure_hanging,
+                            m.unfinished
+                        );
+                    }
+                    for f in &t.files {
+                        println!("wrote {}", f.display());
+                    }
+                }
+                return Ok(());
             }
             if !run.is_empty() {
                 let out = out.unwrap_or_else(|| PathBuf::from("eval"));
@@ -396,6 +477,96 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!(
                     "e_vx {:.3} m/s  e_wz {:.3} rad/s  falls {}/{}  trot_score {:.2}",
                     report.e_vx, report.e_wz, report.falls, report.episodes, report.trot_score
+                );
+            }
+        }
+        Command::Sweep {
+            config,
+            seeds,
+            modes,
+            reward_weight_noise,
+            terms,
+            variants,
+            iterations,
+            out,
+            bin,
+            run,
+            jobs,
+        } => {
+            if iterations == Some(0) {
+                return Err(Error::invalid("--iterations", "must be at least 1"));
+            }
+            if jobs == 0 {
+                return Err(Error::invalid("-j", "must be at least 1"));
+            }
+            let bin = match bin {
+                Some(b) => b,
+                None => std::env::current_exe()
+                    .map_err(|e| {
+                        Error::invalid("--bin", format!("cannot find this executable: {e}"))
+                    })?
+                    .display()
+                    .to_string(),
+            };
+            let spec = rhyloc::sweep::SweepSpec {
+                config: Config::load(&config)?,
+                config_file: config,
+                seeds: rhyloc::sweep::parse_seeds(&seeds)?,
+                modes: match modes {
+                    Some(m) => rhyloc::sweep::parse_modes(&m)?,
+                    None => Vec::new(),
+                },
+                weight_noise: reward_weight_noise,
+                terms: rhyloc::sweep::parse_terms(&terms)?,
+                variants,
+                iterations,
+                out: out.clone(),
+                bin,
+            };
+            let manifest = rhyloc::sweep::write(&spec)?;
+            println!(
+                "wrote {} jobs to {} (and {}, {})",
+                manifest.jobs.len(),
+                out.join("jobs.txt").display(),
+                out.join("sweep.json").display(),
+                out.join("configs").display()
+            );
+            if run {
+                let outcomes = rhyloc::sweep::run_jobs(&manifest, &out, jobs, |o, k, n| {
+                    eprintln!(
+                        "rhyloc: job {k}/{n} {} {} after {:.0} s (log {})",
+                        o.name,
+                        if o.ok { "done" } else { "FAILED" },
+                        o.wall_s,
+                        o.log.display()
+                    );
+                })?;
+                let failed: Vec<String> = outcomes
+                    .iter()
+                    .filter(|o| !o.ok)
+                    .map(|o| format!("{} (see {})", o.name, o.log.display()))
+                    .collect();
+                if !failed.is_empty() {
+                    return Err(Error::invalid(
+                        "sweep",
+                        format!(
+                            "{} of {} jobs failed: {}",
+                            failed.len(),
+                            outcomes.len(),
+                            failed.join(", ")
+                        ),
+                    ));
+                }
+                println!(
+                    "all {} jobs done; `rhyloc eval --sweep {}` tabulates them",
+                    outcomes.len(),
+                    out.display()
+                );
+            } else {
+                println!(
+                    "run them with e.g. `parallel -j 2 < {0}` or `xargs -P 2 -I{{}} sh -c '{{}}' < {0}`, then `rhyloc eval --sweep {1}`",
+                    out.join("jobs.txt").display(),
+                    out.display()
                 );
             }
         }

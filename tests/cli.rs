@@ -495,3 +495,162 @@ fn eval_out_writes_every_figure_and_run_writes_learning_curves() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-sweep-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.to_str().unwrap();
+    succeeds(&[
+        "sweep",
+        "--config",
+        "configs/quick.toml",
+        "--seeds",
+        "0..1",
+        "--modes",
+        "pos,rhy_inc",
+        "--reward-weight-noise",
+        "0.3",
+        "--iterations",
+        "1",
+        "--out",
+        d,
+    ]);
+    let jobs = std::fs::read_to_string(dir.join("jobs.txt")).unwrap();
+    let lines: Vec<&str> = jobs.lines().collect();
+    assert_eq!(lines.len(), 4, "{jobs}");
+    assert!(lines[0].contains("configs/pos_s0_w0.toml") && lines[0].contains("--iterations 1"));
+    let noised = std::fs::read_to_string(dir.join("configs/rhy_inc_s1_w0.toml")).unwrap();
+    let cfg = rhyloc::config::Config::parse(&noised, "job config").unwrap();
+    assert_eq!(cfg.env.seed, 1);
+    assert_ne!(cfg.reward.weights.foot_stance, 1.0, "term 7 noised");
+    assert_eq!(cfg.reward.weights.balance, 1.3, "term 4 not");
+    // A job line runs as written, from the crate root as a user would.
+    let status = Command::new("sh")
+        .arg("-c")
+        .arg(lines[0])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success(), "{}", lines[0]);
+    assert!(dir.join("runs/pos_s0_w0/last.safetensors").exists());
+    let r = succeeds(&["eval", "--sweep", d, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 2, "{v}");
+    assert_eq!(modes[0]["mode"], "pos");
+    assert_eq!(modes[0]["jobs"], 2);
+    assert_eq!(modes[0]["unfinished"], 1, "one of pos's two jobs ran");
+    assert_eq!(modes[1]["unfinished"], 2);
+    let finished = &v["rows"][0];
+    assert_eq!(finished["iteration"], 1);
+    assert!(
+        ["success", "failure_dragging", "failure_hanging"]
+            .contains(&finished["verdict"].as_str().unwrap()),
+        "{finished}"
+    );
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(
+        csv.lines().nth(2).unwrap().starts_with("rhy_inc,2,0,0,0,2"),
+        "{csv}"
+    );
+    let png = std::fs::read(dir.join("sweep.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(dir.join("sweep_runs.csv").exists());
+
+    // --run: a one-job sweep runs here and says where its log is.
+    let one = dir.join("one");
+    let r = succeeds(&[
+        "sweep",
+        "--config",
+        "configs/quick.toml",
+        "--seeds",
+        "3",
+        "--iterations",
+        "1",
+        "--out",
+        one.to_str().unwrap(),
+        "--run",
+        "-j",
+        "2",
+    ]);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 done"));
+    assert!(one.join("runs/rhy_inc_s3/last.safetensors").exists());
+    assert!(one.join("logs/rhy_inc_s3.log").exists());
+
+    fails_with(
+        &[
+            "sweep",
+            "--config",
+            "configs/quick.toml",
+            "--seeds",
+            "5..2",
+            "--out",
+            d,
+        ],
+        "--seeds: empty range",
+    );
+    fails_with(
+        &[
+            "sweep",
+            "--config",
+            "configs/quick.toml",
+            "--modes",
+            "pos,trot",
+            "--out",
+            d,
+        ],
+        "--modes: \"trot\" is not a mode",
+    );
+    fails_with(
+        &["eval", "--sweep", "no/such/sweep"],
+        "no/such/sweep/sweep.json: cannot read the sweep",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn train_init_starts_a_new_run_from_a_checkpoints_networks() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-init-{}", std::process::id()));
+    train_quick(&dir, "1");
+    let from = dir.join("last.safetensors");
+    let tuned = dir.join("tuned");
+    succeeds(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--init",
+        from.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--out",
+        tuned.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let load = |p: &std::path::Path| rhyloc::ppo::checkpoint::Checkpoint::load(p).unwrap();
+    let (a, b) = (load(&from), load(&tuned.join("last.safetensors")));
+    assert_eq!(b.state.iteration, 1, "iterations start afresh");
+    assert_eq!(b.state.env_steps, a.state.env_steps);
+    assert_eq!(
+        b.state.normalizer_count,
+        2.0 * a.state.normalizer_count,
+        "the normaliser carries on from the checkpoint's"
+    );
+    assert_eq!(b.adam.t, a.adam.t * 2, "so do Adam's moments");
+    let header = std::fs::read_to_string(tuned.join("config.toml")).unwrap();
+    assert!(header.starts_with("# initialised from "), "{header}");
+    fails_with(
+        &[
+            "train",
+            "--config",
+            "configs/pos.toml",
+            "--init",
+            from.to_str().unwrap(),
+            "--out",
+            tuned.to_str().unwrap(),
+        ],
+        "--init: the checkpoint's env.mode is RhyInc, the config asks for Pos",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

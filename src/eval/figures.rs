@@ -99,6 +99,17 @@ fn mean_freq(tr: &Trace) -> f64 {
         / n
 }
 
+/// The gait verdict's episode: 10 s on flat ground at v̂x = [`GAIT_VX`], its verdict and
+/// trace (the same for `eval --out` and `eval --sweep`).
+pub fn gait_episode(ac: &ActorCritic, cfg: &Config, model: &RobotModel) -> (GaitReport, Trace) {
+    let gait_setup = EvalSetup {
+        episode_s: 10.0,
+        ..setup(7)
+    };
+    let (_, tr) = run_episode_traced(ac, cfg, model, &gait_setup, [GAIT_VX, 0.0, 0.0], 999);
+    (gait::classify(&tr.contacts, &tr.foot_height_m), tr)
+}
+
 /// Runs the figure episodes of one policy and writes every per-policy file into `out`.
 pub fn policy_figures(
     ac: &ActorCritic,
@@ -196,12 +207,7 @@ pub fn policy_figures(
     files.push(png);
 
     // Gait verdict (Fig. 3) and foot trajectory (Fig. 2) from a longer episode at 1 m/s.
-    let gait_setup = EvalSetup {
-        episode_s: 10.0,
-        ..setup(7)
-    };
-    let (_, tr) = run_episode_traced(ac, cfg, model, &gait_setup, [GAIT_VX, 0.0, 0.0], 999);
-    let g = gait::classify(&tr.contacts, &tr.foot_height_m);
+    let (g, tr) = gait_episode(ac, cfg, model);
     let json = serde_json::to_string_pretty(&g).expect("serialisable");
     write_text(&out.join("gait.json"), &json, &mut files)?;
     let mut gcsv = String::from("leg,duty_factor,swing_clearance_m,touchdowns,verdict\n");
@@ -348,13 +354,13 @@ pub fn policy_figures(
 
 /// One row of a run's `tracking.csv`.
 #[derive(Clone, Copy, Debug)]
-struct TrackRow {
-    iteration: usize,
-    e_vx: f64,
-    e_wz: f64,
+pub(crate) struct TrackRow {
+    pub iteration: usize,
+    pub e_vx: f64,
+    pub e_wz: f64,
 }
 
-fn read_run(dir: &Path) -> Result<(String, Vec<TrackRow>), Error> {
+pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackRow>), Error> {
     let cfg = Config::load(&dir.join("config.toml"))?;
     let path = dir.join("tracking.csv");
     let text = crate::error::read_text(&path, "cannot read the run's tracking errors")?;

@@ -5,6 +5,7 @@
 pub mod figures;
 pub mod gait;
 pub mod plot;
+pub mod sweep_table;
 
 use rayon::prelude::*;
 use serde::Serialize;

@@ -158,3 +158,97 @@ fn draw(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Er
     }
     root.present().map_err(|e| err(e.to_string()))
 }
+
+/// A grouped bar chart: one group of bars per category, one bar per series (counts).
+#[derive(Clone, Debug, Default)]
+pub struct Bars {
+    pub title: String,
+    pub y_label: String,
+    pub categories: Vec<String>,
+    pub series: Vec<BarSeries>,
+}
+
+/// One bar per category, in one colour.
+#[derive(Clone, Debug, Default)]
+pub struct BarSeries {
+    pub name: String,
+    pub rgb: (u8, u8, u8),
+    pub values: Vec<f64>,
+}
+
+/// Draws `bars` into a PNG (through a temporary file, renamed into place).
+pub fn save_bars_png(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
+    let tmp = path.with_extension("tmp.png");
+    draw_bars(&tmp, bars, width, height)?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: "cannot rename plot into place".into(),
+        source: e,
+    })
+}
+
+fn draw_bars(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
+    register_font();
+    let err = draw_err(path);
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let n = bars.categories.len().max(1);
+    let k = bars.series.len().max(1);
+    let top = bars
+        .series
+        .iter()
+        .flat_map(|s| s.values.iter().copied())
+        .fold(1.0f64, f64::max)
+        .ceil();
+    let cats = bars.categories.clone();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&bars.title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        // Headroom above the tallest bar for the legend.
+        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0f64..(top * 1.45))
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .x_labels(n)
+        .y_labels((top as usize + 1).min(11))
+        .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+        .x_label_formatter(&|x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                cats.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc(&bars.y_label)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let width_each = 0.8 / k as f64;
+    for (s, bs) in bars.series.iter().enumerate() {
+        let c = RGBColor(bs.rgb.0, bs.rgb.1, bs.rgb.2);
+        let x_off = -0.4 + width_each * s as f64;
+        chart
+            .draw_series(bs.values.iter().enumerate().map(|(i, &v)| {
+                let x0 = i as f64 + x_off;
+                Rectangle::new([(x0, 0.0), (x0 + width_each * 0.92, v)], c.filled())
+            }))
+            .map_err(|e| err(e.to_string()))?
+            .label(&bs.name)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))
+}

@@ -26,6 +26,13 @@ use crate::sim::parallel;
 pub enum Start {
     Fresh(Box<Config>),
     Resume(PathBuf),
+    /// A new run of `config` whose networks, normaliser and Adam moments start from a
+    /// checkpoint of the same shape (fine-tuning; a curriculum or learning schedule of its
+    /// own). Iterations, k_c and the environments start afresh.
+    Init {
+        config: Box<Config>,
+        from: PathBuf,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -133,6 +140,73 @@ fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
 }
 
 /// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
+/// A new run's networks, optimiser and state from its config (and an optional seed).
+fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>, TrainState) {
+    if let Some(s) = seed {
+        cfg.env.seed = s;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.env.seed);
+    rng.set_stream(TRAINER_STREAM);
+    let activation = if cfg.ppo.activation == "tanh" {
+        Activation::Tanh
+    } else {
+        Activation::Elu
+    };
+    let mode = cfg.env.mode;
+    let ac = ActorCritic::new(
+        mode.obs_dim(),
+        mode.act_dim(),
+        &cfg.ppo.hidden,
+        activation,
+        cfg.ppo.init_std,
+        &mut rng,
+    );
+    let adam = Adam::new(cfg.ppo.learning_rate as f32, &ac.param_sizes());
+    let state = TrainState {
+        iteration: 0,
+        env_steps: 0,
+        wall_s: 0.0,
+        k_c: cfg.curriculum.k_c0,
+        learning_rate: cfg.ppo.learning_rate as f32,
+        adam_t: 0,
+        rng_seed: rng.get_seed(),
+        rng_stream: rng.get_stream(),
+        rng_word_pos: rng.get_word_pos(),
+        normalizer_count: 0.0,
+    };
+    (cfg, ac, adam, state)
+}
+
+/// `--init` needs networks of the shape the new config asks for.
+fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Result<(), Error> {
+    let mismatch = |what: &str, want: String, got: String| Error::Config {
+        file: path.display().to_string(),
+        msg: format!("--init: the checkpoint's {what} is {got}, the config asks for {want}"),
+    };
+    if cfg.env.mode != from.env.mode {
+        return Err(mismatch(
+            "env.mode",
+            format!("{:?}", cfg.env.mode),
+            format!("{:?}", from.env.mode),
+        ));
+    }
+    if cfg.ppo.hidden != from.ppo.hidden {
+        return Err(mismatch(
+            "ppo.hidden",
+            format!("{:?}", cfg.ppo.hidden),
+            format!("{:?}", from.ppo.hidden),
+        ));
+    }
+    if cfg.ppo.activation != from.ppo.activation {
+        return Err(mismatch(
+            "ppo.activation",
+            format!("{:?}", cfg.ppo.activation),
+            format!("{:?}", from.ppo.activation),
+        ));
+    }
+    Ok(())
+}
+
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
     train_with(start, opts, model, |_, _, _, _| false)
 }
@@ -146,42 +220,25 @@ pub fn train_with(
     mut after_iteration: impl FnMut(&ActorCritic, &Config, &TrainState, &rayon::ThreadPool) -> bool,
 ) -> Result<TrainSummary, Error> {
     let mut resume_from: Option<PathBuf> = None;
+    let mut init_note: Option<String> = None;
     let (cfg, mut ac, mut adam, mut state, resumed) = match start {
         Start::Fresh(cfg) => {
-            let mut cfg = *cfg;
-            if let Some(s) = opts.seed {
-                cfg.env.seed = s;
-            }
-            let mut rng = ChaCha8Rng::seed_from_u64(cfg.env.seed);
-            rng.set_stream(TRAINER_STREAM);
-            let activation = if cfg.ppo.activation == "tanh" {
-                Activation::Tanh
-            } else {
-                Activation::Elu
-            };
-            let mode = cfg.env.mode;
-            let ac = ActorCritic::new(
-                mode.obs_dim(),
-                mode.act_dim(),
-                &cfg.ppo.hidden,
-                activation,
-                cfg.ppo.init_std,
-                &mut rng,
-            );
-            let adam = Adam::new(cfg.ppo.learning_rate as f32, &ac.param_sizes());
-            let state = TrainState {
-                iteration: 0,
-                env_steps: 0,
-                wall_s: 0.0,
-                k_c: cfg.curriculum.k_c0,
-                learning_rate: cfg.ppo.learning_rate as f32,
-                adam_t: 0,
-                rng_seed: rng.get_seed(),
-                rng_stream: rng.get_stream(),
-                rng_word_pos: rng.get_word_pos(),
-                normalizer_count: 0.0,
-            };
+            let (cfg, ac, adam, state) = fresh(*cfg, opts.seed);
             (cfg, ac, adam, state, false)
+        }
+        Start::Init { config, from } => {
+            let (cfg, _, _, state) = fresh(*config, opts.seed);
+            let ck = Checkpoint::load(&from)?;
+            check_same_shape(&cfg, &ck.config, &from)?;
+            let mut adam = ck.adam;
+            adam.lr = cfg.ppo.learning_rate as f32;
+            init_note = Some(format!(
+                "# initialised from {} (iteration {}, {} env steps)\n",
+                from.display(),
+                ck.state.iteration,
+                ck.state.env_steps
+            ));
+            (cfg, ck.ac, adam, state, false)
         }
         Start::Resume(path) => {
             let ck = Checkpoint::load(&path)?;
@@ -199,12 +256,9 @@ pub fn train_with(
         truncate_csv(&metrics, state.iteration)?;
         truncate_csv(&tracking_csv, state.iteration)?;
     }
-    write_atomic(
-        &out.join("config.toml"),
-        toml::to_string(&cfg)
-            .map_err(|e| Error::invalid("config", e.to_string()))?
-            .as_bytes(),
-    )?;
+    let config_text = init_note.unwrap_or_default()
+        + &toml::to_string(&cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
+    write_atomic(&out.join("config.toml"), config_text.as_bytes())?;
 
     let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
     rng.set_stream(state.rng_stream);
