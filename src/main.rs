@@ -83,7 +83,7 @@ enum Command {
         quiet: bool,
     },
     /// Evaluate a policy (tracking errors, falls, trot score; with --out the paper's figures)
-    /// or training runs (--run: learning curves).
+    /// or training runs (--run: learning curves; --sweep: gait-verdict table of a sweep).
     Eval {
         /// A checkpoint written by `rhyloc train`
         #[arg(long, required_unless_present_any = ["run", "sweep"], conflicts_with_all = ["run", "sweep"])]
