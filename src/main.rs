@@ -435,10 +435,17 @@ fn run(cli: Cli) -> Result<(), Error> {
                         f.gait.verdict,
                         f.gait.leg.map(|l| format!(" ({l})")).unwrap_or_default()
                     );
-                    for l in &f.gait.legs {
+                    for (l, st) in f.gait.legs.iter().zip(&f.stance) {
                         println!(
-                            "  {}: duty {:.2}, swing clearance {:.3} m, {} touchdowns",
-                            l.leg, l.duty_factor, l.swing_clearance_m, l.touchdowns
+                            "  {}: duty {:.2}, swing clearance {:.3} m, {} touchdowns, slides {:.2} m/s in contact{}",
+                            l.leg,
+                            l.duty_factor,
+                            l.swing_clearance_m,
+                            l.touchdowns,
+                            st.slip_mps,
+                            st.rg_agreement
+                                .map(|a| format!(", contact = RG stance {:.0} %", 100.0 * a))
+                                .unwrap_or_default()
                         );
                     }
                     for p in f.files.iter().chain([&json_path]) {

@@ -16,6 +16,12 @@ pub struct Rhythm {
     pub freq_hz: [f32; NUM_LEGS],
 }
 
+/// φ ∈ [0, π) is stance.
+#[inline]
+pub fn is_stance(phase_rad: f32) -> bool {
+    phase_rad < PI
+}
+
 /// Maps a raw policy output o to a frequency f = f_max · clip((o + 1) / 2, 0, 1), so f ≥ 0
 /// always and legs can only move forward through their cycle.
 #[inline]
@@ -46,7 +52,7 @@ impl Rhythm {
     /// I_f: the RG says leg `i` is in stance (φ ∈ [0, π)).
     #[inline]
     pub fn stance(&self, i: usize) -> bool {
-        self.phase[i] < PI
+        is_stance(self.phase[i])
     }
 
     /// I_f for all legs.

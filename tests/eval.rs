@@ -63,3 +63,45 @@ fn a_leg_that_never_touches_down_is_hanging() {
     assert_eq!(r.legs[1].duty_factor, 0.0);
     assert_eq!(r.legs[1].touchdowns, 0);
 }
+
+#[test]
+fn stance_quality_measures_slide_in_contact_and_rg_agreement() {
+    use rhyloc::eval::gait::stance_quality;
+    // A trot; the rear-left foot slides at 0.5 m/s whenever it is down, the others stand.
+    let (c, _) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
+    let speed: Vec<[f32; 4]> = c
+        .iter()
+        .map(|d| {
+            std::array::from_fn(|l| {
+                if l == 3 && d[l] {
+                    0.5
+                } else if d[l] {
+                    0.0
+                } else {
+                    2.0
+                }
+            })
+        })
+        .collect();
+    // RG phases in step with the contacts for three legs; the front-right RG runs
+    // half a cycle late, so it disagrees all the time.
+    let phase: Vec<[f32; 4]> = c
+        .iter()
+        .map(|d| {
+            std::array::from_fn(|l| {
+                let stance = if l == 0 { !d[l] } else { d[l] };
+                if stance { 1.0 } else { 4.0 }
+            })
+        })
+        .collect();
+    let s = stance_quality(&c, &speed, &phase);
+    assert_eq!(s[3].slip_mps, 0.5);
+    assert_eq!(s[1].slip_mps, 0.0, "swing speed does not count");
+    assert_eq!(s[0].rg_agreement, Some(0.0));
+    assert_eq!(s[2].rg_agreement, Some(1.0));
+    assert_eq!(
+        stance_quality(&c, &speed, &[])[0].rg_agreement,
+        None,
+        "no RG"
+    );
+}

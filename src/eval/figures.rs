@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::gait::{self, GaitReport};
+use super::gait::{self, GaitReport, LegStance};
 use super::plot::{Panel, Series, save_png};
 use super::{EvalSetup, Trace, run_episode_traced};
 use crate::config::{Config, TerrainKind};
@@ -61,6 +61,8 @@ pub struct StrideRow {
 pub struct PolicyFigures {
     pub tracking: Vec<AxisTracking>,
     pub gait: GaitReport,
+    /// Per leg: foot slide while in contact, contact against RG stance (the same episode).
+    pub stance: Vec<LegStance>,
     pub stride: Vec<StrideRow>,
     pub files: Vec<PathBuf>,
 }
@@ -208,17 +210,28 @@ pub fn policy_figures(
 
     // Gait verdict (Fig. 3) and foot trajectory (Fig. 2) from a longer episode at 1 m/s.
     let (g, tr) = gait_episode(ac, cfg, model);
+    let no_phases = Vec::new();
+    let phases = if cfg.env.mode.has_rg() {
+        &tr.rg_phase
+    } else {
+        &no_phases
+    };
+    let stance = gait::stance_quality(&tr.contacts, &tr.foot_speed_xy_mps, phases);
     let json = serde_json::to_string_pretty(&g).expect("serialisable");
     write_text(&out.join("gait.json"), &json, &mut files)?;
-    let mut gcsv = String::from("leg,duty_factor,swing_clearance_m,touchdowns,verdict\n");
-    for l in &g.legs {
+    let mut gcsv = String::from(
+        "leg,duty_factor,swing_clearance_m,touchdowns,stance_slip_mps,rg_agreement,verdict\n",
+    );
+    for (l, st) in g.legs.iter().zip(&stance) {
         let _ = writeln!(
             gcsv,
-            "{},{:.4},{:.4},{},{}",
+            "{},{:.4},{:.4},{},{:.4},{},{}",
             l.leg,
             l.duty_factor,
             l.swing_clearance_m,
             l.touchdowns,
+            st.slip_mps,
+            st.rg_agreement.map_or(String::new(), |a| format!("{a:.4}")),
             serde_json::to_value(g.verdict)
                 .expect("verdict")
                 .as_str()
@@ -347,6 +360,7 @@ pub fn policy_figures(
     Ok(PolicyFigures {
         tracking,
         gait: g,
+        stance,
         stride,
         files,
     })

@@ -77,3 +77,47 @@ pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]
     };
     GaitReport { verdict, leg, legs }
 }
+
+/// How well a leg stands: how fast its foot slides while in contact, and how often the
+/// simulator's contact agrees with the RG's stance (what the deploy estimator assumes).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LegStance {
+    pub leg: &'static str,
+    /// Mean horizontal foot speed while in contact (m/s); 0 if never in contact.
+    pub slip_mps: f64,
+    /// Share of the time contact equals RG stance (φ ∈ [0, π)); `None` without an RG.
+    pub rg_agreement: Option<f64>,
+}
+
+/// Per-leg stance quality from per-step contacts, foot speeds (m/s) and RG phases (rad;
+/// empty without an RG).
+pub fn stance_quality(
+    contacts: &[[bool; NUM_LEGS]],
+    foot_speed_xy_mps: &[[f32; NUM_LEGS]],
+    rg_phase: &[[f32; NUM_LEGS]],
+) -> Vec<LegStance> {
+    let n = contacts.len().max(1) as f64;
+    (0..NUM_LEGS)
+        .map(|l| {
+            let (sum, down) = contacts
+                .iter()
+                .zip(foot_speed_xy_mps)
+                .filter(|(c, _)| c[l])
+                .fold((0.0f64, 0usize), |(s, k), (_, v)| (s + v[l] as f64, k + 1));
+            let rg_agreement =
+                (rg_phase.len() == contacts.len() && !rg_phase.is_empty()).then(|| {
+                    contacts
+                        .iter()
+                        .zip(rg_phase)
+                        .filter(|(c, ph)| c[l] == crate::rhythm::is_stance(ph[l]))
+                        .count() as f64
+                        / n
+                });
+            LegStance {
+                leg: LEG_NAMES[l],
+                slip_mps: if down > 0 { sum / down as f64 } else { 0.0 },
+                rg_agreement,
+            }
+        })
+        .collect()
+}

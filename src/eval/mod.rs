@@ -64,6 +64,8 @@ pub struct Trace {
     pub vel_body: Vec<[f32; 3]>,
     pub contacts: Vec<[bool; NUM_LEGS]>,
     pub foot_height_m: Vec<[f32; NUM_LEGS]>,
+    /// Horizontal speed of each foot over the ground (world frame, m/s).
+    pub foot_speed_xy_mps: Vec<[f32; NUM_LEGS]>,
     /// Each foot relative to the base in the body frame (m).
     pub foot_body_m: Vec<[[f32; 3]; NUM_LEGS]>,
     pub rg_phase: Vec<[f32; NUM_LEGS]>,
@@ -126,6 +128,10 @@ pub fn run_episode_traced(
             ]);
             tr.contacts.push(st.foot_contact);
             tr.foot_height_m.push(st.foot_height_m);
+            tr.foot_speed_xy_mps.push(std::array::from_fn(|l| {
+                let v = st.foot_vel_world[l];
+                v.x.hypot(v.y)
+            }));
             let inv = st.base_rot_world.inverse();
             tr.foot_body_m.push(std::array::from_fn(|l| {
                 (inv * (st.foot_pos_world_m[l] - st.base_pos_world_m)).to_array()
