@@ -366,12 +366,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             urdf,
             json,
         } => {
-            if !(seconds.is_finite() && (2.0..=3600.0).contains(&seconds)) {
-                return Err(Error::invalid(
-                    "--seconds",
-                    format!("must be in [2, 3600], got {seconds}"),
-                ));
-            }
+            check_range("--seconds", seconds, 2.0, 3600.0, "")?;
             if let Some(dir) = sweep {
                 let out = out.unwrap_or_else(|| dir.clone());
                 let model = load_robot(urdf)?;
@@ -585,12 +580,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             urdf,
             json,
         } => {
-            if !(minutes.is_finite() && minutes > 0.0) {
-                return Err(Error::invalid(
-                    "--minutes",
-                    format!("must be positive, got {minutes}"),
-                ));
-            }
+            check_range("--minutes", minutes, 0.001, 600.0, " min")?;
             let cfg = Config::load(&config)?;
             let model = load_robot(urdf)?;
             let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
@@ -633,12 +623,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             json,
         } => {
             use rhyloc::deploy;
-            if !(duration.is_finite() && (0.1..=3600.0).contains(&duration)) {
-                return Err(Error::invalid(
-                    "--duration",
-                    format!("must be in [0.1, 3600] s, got {duration}"),
-                ));
-            }
+            check_range("--duration", duration, 0.1, 3600.0, " s")?;
             let schedule = match schedule {
                 Some(p) => deploy::read_schedule(&p)?,
                 None => vec![deploy::TimedCommand {
@@ -727,6 +712,18 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// A finite `value` of `flag` in [lo, hi] (`unit` follows the bounds in the message).
+fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Error> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            flag,
+            format!("must be in [{lo}, {hi}]{unit}, got {value}"),
+        ))
+    }
 }
 
 fn main() -> ExitCode {

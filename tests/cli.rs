@@ -359,7 +359,7 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["bench-walk", "--minutes", "0"],
-        "--minutes: must be positive",
+        "--minutes: must be in [0.001, 600] min, got 0",
     );
 }
 

@@ -248,8 +248,7 @@ pub fn train_with(
     };
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
-    std::fs::create_dir_all(out.join("checkpoints"))
-        .map_err(io_err(out, "cannot create the output folder"))?;
+    crate::error::create_out_dir(&out.join("checkpoints"))?;
     let metrics = out.join("metrics.csv");
     let tracking_csv = out.join("tracking.csv");
     if resumed {
