@@ -279,23 +279,14 @@ pub struct JobOutcome {
 /// jobs do not pin their workers onto the same core.
 #[cfg(target_os = "linux")]
 fn slot_cpus(slot: usize, slots: usize) -> Vec<usize> {
-    // SAFETY: sched_getaffinity writes into a zero-initialised cpu_set_t we own.
-    let all: Vec<usize> = unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
-            return Vec::new();
-        }
-        (0..libc::CPU_SETSIZE as usize)
-            .filter(|&c| libc::CPU_ISSET(c, &set))
-            .collect()
-    };
+    let all = crate::sim::parallel::allowed_cpus();
     if all.len() < slots {
         return Vec::new();
     }
-    all.into_iter()
+    all.iter()
         .enumerate()
         .filter(|(i, _)| i % slots == slot)
-        .map(|(_, c)| c)
+        .map(|(_, &c)| c)
         .collect()
 }
 

@@ -67,16 +67,35 @@ fn draw_err(path: &Path) -> impl Fn(String) -> Error + '_ {
     move |e| Error::invalid(path.display().to_string(), format!("cannot draw: {e}"))
 }
 
-/// Draws `panels` side by side into a PNG of `width` × `height` pixels (through a temporary
-/// file, renamed into place).
-pub fn save_png(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Error> {
+/// The series legend, the same on every chart.
+macro_rules! legend {
+    ($chart:expr, $err:expr) => {
+        $chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| $err(e.to_string()))?
+    };
+}
+
+/// Draws into a temporary file beside `path`, then renames it into place.
+fn save_via_tmp(path: &Path, draw: impl FnOnce(&Path) -> Result<(), Error>) -> Result<(), Error> {
     let tmp = path.with_extension("tmp.png");
-    draw(&tmp, panels, width, height)?;
+    draw(&tmp)?;
     std::fs::rename(&tmp, path).map_err(|e| Error::Io {
         path: path.display().to_string(),
         what: "cannot rename plot into place".into(),
         source: e,
     })
+}
+
+/// Draws `panels` side by side into a PNG of `width` × `height` pixels (through a temporary
+/// file, renamed into place).
+pub fn save_png(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Error> {
+    save_via_tmp(path, |tmp| draw(tmp, panels, width, height))
 }
 
 fn draw(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Error> {
@@ -147,14 +166,7 @@ fn draw(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Er
                 .label(&s.name)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend!(chart, err);
     }
     root.present().map_err(|e| err(e.to_string()))
 }
@@ -178,13 +190,7 @@ pub struct BarSeries {
 
 /// Draws `bars` into a PNG (through a temporary file, renamed into place).
 pub fn save_bars_png(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
-    let tmp = path.with_extension("tmp.png");
-    draw_bars(&tmp, bars, width, height)?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        what: "cannot rename plot into place".into(),
-        source: e,
-    })
+    save_via_tmp(path, |tmp| draw_bars(tmp, bars, width, height))
 }
 
 fn draw_bars(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
@@ -242,13 +248,6 @@ fn draw_bars(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Er
             .label(&bs.name)
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    legend!(chart, err);
     root.present().map_err(|e| err(e.to_string()))
 }

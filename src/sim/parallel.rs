@@ -11,7 +11,7 @@ use super::Sim;
 /// The CPUs this process may use, read once, before any thread of ours is pinned
 /// (a thread inherits its creator's affinity, so reading it later could see one core).
 #[cfg(target_os = "linux")]
-fn allowed_cpus() -> &'static [usize] {
+pub fn allowed_cpus() -> &'static [usize] {
     static CPUS: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
     CPUS.get_or_init(|| {
         // SAFETY: sched_getaffinity writes into a zero-initialised cpu_set_t we own.
