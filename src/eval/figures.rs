@@ -90,15 +90,29 @@ fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), E
     Ok(())
 }
 
-/// Mean RG frequency over legs and time (Hz).
-fn mean_freq(tr: &Trace) -> f64 {
-    let n = (tr.rg_freq_hz.len() * 4).max(1) as f64;
-    tr.rg_freq_hz
-        .iter()
-        .flatten()
-        .map(|&f| f as f64)
-        .sum::<f64>()
-        / n
+/// Stride frequency (Hz): the mean RG frequency over legs and time with an RG (the paper's
+/// Fig. 2), else touchdowns per leg per second (chattering feet count).
+fn stride_freq(tr: &Trace, has_rg: bool, dt_s: f64) -> f64 {
+    if has_rg {
+        let n = (tr.rg_freq_hz.len() * 4).max(1) as f64;
+        return tr
+            .rg_freq_hz
+            .iter()
+            .flatten()
+            .map(|&f| f as f64)
+            .sum::<f64>()
+            / n;
+    }
+    let span_s = tr.contacts.len() as f64 * dt_s;
+    if span_s <= 0.0 {
+        return 0.0;
+    }
+    let touchdowns = tr
+        .contacts
+        .windows(2)
+        .map(|w| (0..4).filter(|&l| !w[0][l] && w[1][l]).count())
+        .sum::<usize>();
+    touchdowns as f64 / 4.0 / span_s
 }
 
 /// The gait verdict's episode: 10 s on flat ground at v̂x = [`GAIT_VX`], its verdict and
@@ -146,7 +160,14 @@ pub fn policy_figures(
                 let k = axes[a].2;
                 let achieved = tr.vel_body.iter().map(|v| v[k] as f64).sum::<f64>()
                     / tr.vel_body.len().max(1) as f64;
-                (a, c, r, achieved, mean_freq(&tr), tr)
+                (
+                    a,
+                    c,
+                    r,
+                    achieved,
+                    stride_freq(&tr, cfg.env.mode.has_rg(), cfg.env.policy_dt_s),
+                    tr,
+                )
             })
             .collect()
     });
@@ -242,22 +263,32 @@ pub fn policy_figures(
     let every = (FOOT_SAMPLE_S / cfg.env.policy_dt_s).round().max(1.0) as usize;
     let span = (FOOT_SPAN_S / cfg.env.policy_dt_s).round() as usize;
     let mut fcsv = String::from("t_s,foot_x_body_m,foot_z_body_m,rg_phase_rad,rg_stance,contact\n");
+    let has_rg = cfg.env.mode.has_rg();
     let (mut traj, mut phase, mut height) = (Vec::new(), Vec::new(), Vec::new());
     for k in (0..tr.t_s.len().min(span)).step_by(every) {
         let p = tr.foot_body_m[k][FOOT_LEG];
         let ph = tr.rg_phase[k][FOOT_LEG];
+        let contact = tr.contacts[k][FOOT_LEG];
+        let (ph_text, stance_text) = if has_rg {
+            (format!("{ph:.4}"), crate::rhythm::is_stance(ph).to_string())
+        } else {
+            (String::new(), String::new())
+        };
         let _ = writeln!(
             fcsv,
-            "{:.3},{:.4},{:.4},{:.4},{},{}",
-            tr.t_s[k],
-            p[0],
-            p[2],
-            ph,
-            ph < std::f32::consts::PI,
-            tr.contacts[k][FOOT_LEG]
+            "{:.3},{:.4},{:.4},{ph_text},{stance_text},{contact}",
+            tr.t_s[k], p[0], p[2],
         );
         traj.push((p[0] as f64, p[2] as f64));
-        phase.push((tr.t_s[k], ph as f64));
+        // Without an RG the middle panel shows the contact state instead.
+        phase.push((
+            tr.t_s[k],
+            if has_rg {
+                ph as f64
+            } else {
+                f64::from(u8::from(contact))
+            },
+        ));
         height.push((tr.t_s[k], tr.foot_height_m[k][FOOT_LEG] as f64));
     }
     write_text(&out.join("foot_trajectory.csv"), &fcsv, &mut files)?;
@@ -281,12 +312,25 @@ pub fn policy_figures(
                 series: vec![pts("foot", traj, true)],
                 diagonal: false,
             },
-            Panel {
-                title: "RG phase of the right rear leg (stance < π)".into(),
-                x_label: "time (s)".into(),
-                y_label: "phase (rad)".into(),
-                series: vec![pts("phase", phase, true)],
-                diagonal: false,
+            if has_rg {
+                Panel {
+                    title: "RG phase of the right rear leg (stance < π)".into(),
+                    x_label: "time (s)".into(),
+                    y_label: "phase (rad)".into(),
+                    series: vec![pts("phase", phase, true)],
+                    diagonal: false,
+                }
+            } else {
+                Panel {
+                    title: format!(
+                        "right rear foot contact (mode {}: no RG)",
+                        cfg.env.mode.name()
+                    ),
+                    x_label: "time (s)".into(),
+                    y_label: "in contact (1) or not (0)".into(),
+                    series: vec![pts("contact", phase, true)],
+                    diagonal: false,
+                }
             },
             Panel {
                 title: "right rear foot height above the ground".into(),
