@@ -251,3 +251,21 @@ fn bad_deploy_input_is_refused_with_what_is_wrong() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The shipped policy on the virtual robot (issue 7): it walks at the commanded 1 m/s and
+/// the estimator with RG contacts follows the true forward speed within 0.1 m/s, far closer
+/// than the one without contacts run on the same data.
+#[test]
+fn the_shipped_policy_walks_at_1_mps_with_the_estimator_within_0_1() {
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/policies/rhy_inc.safetensors");
+    let mut o = opts(&shipped, &[], 10.0);
+    o.schedule[0].command = [1.0, 0.0, 0.0];
+    o.seed = 0;
+    let r = deploy::run(&o, &model()).unwrap();
+    assert!(!r.fell && r.safe_mode_events == 0, "{r:?}");
+    assert!((r.mean_speed_mps - 1.0).abs() < 0.15, "{r:?}");
+    assert!(r.est_err_vx_mps <= 0.1, "{r:?}");
+    let without = r.est_err_vx_no_rg_mps.unwrap();
+    assert!(without > 3.0 * r.est_err_vx_mps, "{r:?}");
+}

@@ -379,7 +379,11 @@ pub fn policy_figures(
         &png,
         &[
             Panel {
-                title: "stride frequency (mean RG frequency)".into(),
+                title: if has_rg {
+                    "stride frequency (mean RG frequency)".into()
+                } else {
+                    "stride frequency (touchdowns per leg per second)".into()
+                },
                 x_label: "commanded vx (m/s)".into(),
                 y_label: "frequency (Hz)".into(),
                 series: vec![pts(
@@ -514,7 +518,11 @@ pub fn learning_curves(
             .map(|(mode, rs)| {
                 let pts: Vec<&CurvePoint> = points.iter().filter(|p| &p.mode == mode).collect();
                 Series {
-                    name: format!("{mode} ({} runs)", rs.len()),
+                    name: format!(
+                        "{mode} ({} run{})",
+                        rs.len(),
+                        if rs.len() == 1 { "" } else { "s" }
+                    ),
                     points: pts.iter().map(|p| (p.iteration as f64, f(p).0)).collect(),
                     spread: Some(pts.iter().map(|p| f(p).1).collect()),
                     scatter: false,
