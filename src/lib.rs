@@ -14,7 +14,8 @@
 //! - [`env`]: the paper's MDP (observation, reward, curriculum, randomisation, vec_env)
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
-//! - [`eval`]: policy evaluation (tracking errors, falls, trot score)
+//! - [`eval`]: policy evaluation (tracking errors, falls, trot score), the paper's figures,
+//!   gait verdicts, sweep tables
 //! - [`deploy`]: `rhyloc deploy --sim`: driver trait, mock robot, Kalman estimator, MCAP log
 //! - [`export`]: the actor as ONNX with parity vectors (`rhyloc export`)
 //! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner

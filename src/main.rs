@@ -405,7 +405,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 return Ok(());
             }
-            let checkpoint = checkpoint.expect("clap requires --checkpoint without --run");
+            let checkpoint =
+                checkpoint.expect("clap requires --checkpoint without --run or --sweep");
             let ck = rhyloc::ppo::checkpoint::Checkpoint::load(&checkpoint)?;
             let model = load_robot(urdf)?;
             if let Some(out) = out {

@@ -312,15 +312,11 @@ fn spawn(job: &Job, log: &Path, slot: usize, slots: usize) -> Result<Child, Erro
         use std::os::unix::process::CommandExt;
         let cpus = slot_cpus(slot, slots);
         if !cpus.is_empty() {
-            // SAFETY: between fork and exec the closure only calls sched_setaffinity on a
-            // cpu_set_t built on its own stack (async-signal-safe, no allocation).
+            // SAFETY: between fork and exec the closure only calls set_affinity, which
+            // makes one system call on a cpu_set_t on its stack (no allocation).
             unsafe {
                 cmd.pre_exec(move || {
-                    let mut set: libc::cpu_set_t = std::mem::zeroed();
-                    for &c in &cpus {
-                        libc::CPU_SET(c, &mut set);
-                    }
-                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+                    crate::sim::parallel::set_affinity(&cpus);
                     Ok(())
                 });
             }

@@ -253,10 +253,7 @@ pub fn policy_figures(
             l.touchdowns,
             st.slip_mps,
             st.rg_agreement.map_or(String::new(), |a| format!("{a:.4}")),
-            serde_json::to_value(g.verdict)
-                .expect("verdict")
-                .as_str()
-                .unwrap_or("")
+            g.verdict.name()
         );
     }
     write_text(&out.join("gait.csv"), &gcsv, &mut files)?;

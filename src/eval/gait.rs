@@ -32,6 +32,17 @@ pub enum Verdict {
     FailureHanging,
 }
 
+impl Verdict {
+    /// The verdict as written in gait.json, gait.csv and sweep tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Success => "success",
+            Verdict::FailureDragging => "failure_dragging",
+            Verdict::FailureHanging => "failure_hanging",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GaitReport {
     pub verdict: Verdict,

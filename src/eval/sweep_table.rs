@@ -10,7 +10,6 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::figures::{gait_episode, read_run};
-use super::gait::Verdict;
 use super::plot::{BarSeries, Bars, save_bars_png};
 use super::trot_score;
 use crate::error::Error;
@@ -55,13 +54,6 @@ pub struct SweepTable {
     pub modes: Vec<ModeCount>,
     pub rows: Vec<SweepRow>,
     pub files: Vec<PathBuf>,
-}
-
-fn verdict_name(v: Verdict) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
 }
 
 /// Evaluates every job of the sweep in `dir` and writes `sweep.csv` (per mode),
@@ -111,7 +103,7 @@ pub fn sweep_table(
                 }
                 let (g, tr) = gait_episode(&ck.ac, &ck.config, model);
                 row.iteration = ck.state.iteration;
-                row.verdict = verdict_name(g.verdict);
+                row.verdict = g.verdict.name().into();
                 row.leg = g.leg.map(str::to_string);
                 row.trot_score = trot_score(&tr.contacts);
                 Ok(row)

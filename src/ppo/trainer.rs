@@ -139,7 +139,6 @@ fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
     writeln!(f, "{row}").map_err(io_err(path, "cannot write"))
 }
 
-/// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 /// A new run's networks, optimiser and state from its config (and an optional seed).
 fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>, TrainState) {
     if let Some(s) = seed {
@@ -179,34 +178,33 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
 
 /// `--init` needs networks of the shape the new config asks for.
 fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Result<(), Error> {
-    let mismatch = |what: &str, want: String, got: String| Error::Config {
-        file: path.display().to_string(),
-        msg: format!("--init: the checkpoint's {what} is {got}, the config asks for {want}"),
-    };
-    if cfg.env.mode != from.env.mode {
-        return Err(mismatch(
+    let keys = [
+        (
             "env.mode",
             format!("{:?}", cfg.env.mode),
             format!("{:?}", from.env.mode),
-        ));
-    }
-    if cfg.ppo.hidden != from.ppo.hidden {
-        return Err(mismatch(
+        ),
+        (
             "ppo.hidden",
             format!("{:?}", cfg.ppo.hidden),
             format!("{:?}", from.ppo.hidden),
-        ));
-    }
-    if cfg.ppo.activation != from.ppo.activation {
-        return Err(mismatch(
+        ),
+        (
             "ppo.activation",
             format!("{:?}", cfg.ppo.activation),
             format!("{:?}", from.ppo.activation),
-        ));
+        ),
+    ];
+    match keys.into_iter().find(|(_, want, got)| want != got) {
+        Some((key, want, got)) => Err(Error::Config {
+            file: path.display().to_string(),
+            msg: format!("--init: the checkpoint's {key} is {got}, the config asks for {want}"),
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
+/// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
     train_with(start, opts, model, |_, _, _, _| false)
 }

@@ -36,15 +36,25 @@ pub fn pin_to_core(core: usize) {
         if cpus.is_empty() {
             return;
         }
-        // SAFETY: sched_setaffinity reads a cpu_set_t we own.
-        unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            libc::CPU_SET(cpus[core % cpus.len()], &mut set);
-            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
-        }
+        set_affinity(&[cpus[core % cpus.len()]]);
     }
     #[cfg(not(target_os = "linux"))]
     let _ = core;
+}
+
+/// Restricts the calling thread (and what it later forks) to `cpus`. Best effort. It only
+/// fills a `cpu_set_t` on the stack and makes one system call, so it is also safe between
+/// fork and exec (the sweep runner uses it there).
+#[cfg(target_os = "linux")]
+pub fn set_affinity(cpus: &[usize]) {
+    // SAFETY: sched_setaffinity reads a zero-initialised cpu_set_t we own.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for &c in cpus {
+            libc::CPU_SET(c, &mut set);
+        }
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
 }
 
 /// Number of CPUs this process may run on.
