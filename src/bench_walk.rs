@@ -6,6 +6,11 @@
 //! v̂y = ω̂z = 0, no noise, randomisation or pushes; e_vx = mean |vx − v̂x| over the last 4 s
 //! of each episode ≤ 0.15 m/s for the episodes together, and no falls, in two evaluations
 //! in a row.
+//!
+//! The issue's done-when asks more of the same evaluations, and that is reported as well:
+//! e_vx ≤ 0.15 m/s at each command on its own and a trot score ≥ [`TROT_MIN`] at 1 m/s
+//! (the mean over the 1 m/s episodes' scored windows), again twice in a row. Training goes
+//! on until both are met or the budget runs out.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -26,6 +31,31 @@ pub const SCORED_LAST_S: f64 = 4.0;
 pub const THRESHOLD_MPS: f64 = 0.15;
 /// Evaluations in a row that must pass.
 pub const IN_A_ROW: usize = 2;
+/// Trot score the gait criterion asks for at 1 m/s (issue 5).
+pub const TROT_MIN: f64 = 0.8;
+/// The command whose episodes give the trot score (m/s).
+pub const TROT_COMMAND_MPS: f32 = 1.0;
+
+/// Counts evaluations that pass in a row and keeps when the first streak of
+/// [`IN_A_ROW`] began.
+#[derive(Clone, Debug, Default)]
+struct Streak {
+    run: usize,
+    start: Option<(f64, u64)>,
+    met: Option<(f64, u64)>,
+}
+
+impl Streak {
+    fn push(&mut self, passed: bool, at: (f64, u64)) {
+        self.run = if passed { self.run + 1 } else { 0 };
+        if self.run == 1 {
+            self.start = Some(at);
+        }
+        if self.run >= IN_A_ROW && self.met.is_none() {
+            self.met = self.start;
+        }
+    }
+}
 
 /// One evaluation of the criterion.
 #[derive(Clone, Debug, Serialize)]
@@ -38,7 +68,12 @@ pub struct WalkEval {
     /// e_vx per command (m/s), in [`COMMANDS_MPS`] order.
     pub e_vx_per_command: [f64; 3],
     pub falls: usize,
+    /// Mean trot score of the [`TROT_COMMAND_MPS`] episodes.
+    pub trot_score: f64,
+    /// The walking criterion (mean e_vx, no falls).
     pub passed: bool,
+    /// Also e_vx ≤ threshold at each command and trot_score ≥ [`TROT_MIN`].
+    pub gait_passed: bool,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -47,8 +82,35 @@ pub struct WalkReport {
     /// Training wall time (s) at the first of the passing evaluations in a row, if met.
     pub met_at_wall_s: Option<f64>,
     pub met_at_env_steps: Option<u64>,
+    /// The same for the gait criterion (each command, trot).
+    pub gait_met_at_wall_s: Option<f64>,
+    pub gait_met_at_env_steps: Option<u64>,
     pub iterations: usize,
     pub evaluations: Vec<WalkEval>,
+}
+
+/// What one evaluation measured.
+#[derive(Clone, Copy, Debug)]
+pub struct Measured {
+    /// Mean e_vx over all episodes (m/s).
+    pub e_vx: f64,
+    /// e_vx per command, in [`COMMANDS_MPS`] order (m/s).
+    pub per_command: [f64; 3],
+    pub falls: usize,
+    /// Mean trot score of the [`TROT_COMMAND_MPS`] episodes.
+    pub trot_score: f64,
+}
+
+impl Measured {
+    pub fn passed(&self) -> bool {
+        self.e_vx <= THRESHOLD_MPS && self.falls == 0
+    }
+
+    pub fn gait_passed(&self) -> bool {
+        self.passed()
+            && self.per_command.iter().all(|&e| e <= THRESHOLD_MPS)
+            && self.trot_score >= TROT_MIN
+    }
 }
 
 /// Evaluates the criterion for a policy.
@@ -57,7 +119,7 @@ pub fn criterion(
     cfg: &Config,
     model: &RobotModel,
     pool: &rayon::ThreadPool,
-) -> (f64, [f64; 3], usize) {
+) -> Measured {
     let setup = EvalSetup {
         terrain: TerrainKind::Flat,
         pushes: false,
@@ -79,7 +141,17 @@ pub fn criterion(
         per[k] /= count[k].max(1) as f64;
     }
     let mean = r.iter().map(|e| e.e_vx).sum::<f64>() / r.len() as f64;
-    (mean, per, r.iter().filter(|e| e.fell).count())
+    let trots: Vec<f64> = r
+        .iter()
+        .filter(|e| e.command[0] == TROT_COMMAND_MPS)
+        .map(|e| e.trot_score)
+        .collect();
+    Measured {
+        e_vx: mean,
+        per_command: per,
+        falls: r.iter().filter(|e| e.fell).count(),
+        trot_score: trots.iter().sum::<f64>() / trots.len().max(1) as f64,
+    }
 }
 
 /// Trains from `cfg` (seed `seed`) for at most `budget_s` of training wall time, evaluating
@@ -100,7 +172,7 @@ pub fn run(
     })?;
     writeln!(
         f,
-        "iteration,env_steps,wall_s,e_vx,e_vx_0.5,e_vx_1.0,e_vx_1.5,falls,passed"
+        "iteration,env_steps,wall_s,e_vx,e_vx_0.5,e_vx_1.0,e_vx_1.5,falls,trot_score_1.0,passed,gait_passed"
     )
     .ok();
     let opts = TrainOptions {
@@ -111,9 +183,8 @@ pub fn run(
     };
     let mut evals: Vec<WalkEval> = Vec::new();
     let mut next_eval = EVAL_EVERY_S;
-    let mut streak = 0usize;
-    let mut met: Option<(f64, u64)> = None;
-    let mut first_of_streak: Option<(f64, u64)> = None;
+    let mut walk = Streak::default();
+    let mut gait = Streak::default();
     let summary = train_with(
         Start::Fresh(Box::new(cfg)),
         &opts,
@@ -123,29 +194,29 @@ pub fn run(
                 return false;
             }
             next_eval += EVAL_EVERY_S;
-            let (e_vx, per, falls) = criterion(ac, cfg, model, pool);
-            let passed = e_vx <= THRESHOLD_MPS && falls == 0;
-            streak = if passed { streak + 1 } else { 0 };
-            if passed && streak == 1 {
-                first_of_streak = Some((st.wall_s, st.env_steps));
-            }
-            if streak >= IN_A_ROW && met.is_none() {
-                met = first_of_streak;
-            }
+            let m = criterion(ac, cfg, model, pool);
+            let (passed, gait_passed) = (m.passed(), m.gait_passed());
+            walk.push(passed, (st.wall_s, st.env_steps));
+            gait.push(gait_passed, (st.wall_s, st.env_steps));
+            let (e_vx, per, falls, trot) = (m.e_vx, m.per_command, m.falls, m.trot_score);
             writeln!(
                 f,
-                "{},{},{:.1},{e_vx:.4},{:.4},{:.4},{:.4},{falls},{passed}",
+                "{},{},{:.1},{e_vx:.4},{:.4},{:.4},{:.4},{falls},{trot:.3},{passed},{gait_passed}",
                 st.iteration, st.env_steps, st.wall_s, per[0], per[1], per[2]
             )
             .ok();
             eprintln!(
-                "rhyloc bench-walk: {:.0} s, iteration {}: e_vx {e_vx:.3} m/s ({:.3} / {:.3} / {:.3}), falls {falls}{}",
+                "rhyloc bench-walk: {:.0} s, iteration {}: e_vx {e_vx:.3} m/s ({:.3} / {:.3} / {:.3}), falls {falls}, trot {trot:.2}{}",
                 st.wall_s,
                 st.iteration,
                 per[0],
                 per[1],
                 per[2],
-                if passed { ", passed" } else { "" }
+                match (passed, gait_passed) {
+                    (_, true) => ", passed with the gait",
+                    (true, false) => ", passed",
+                    _ => "",
+                }
             );
             evals.push(WalkEval {
                 iteration: st.iteration,
@@ -154,16 +225,60 @@ pub fn run(
                 e_vx,
                 e_vx_per_command: per,
                 falls,
+                trot_score: trot,
                 passed,
+                gait_passed,
             });
-            met.is_some() || st.wall_s >= budget_s
+            (walk.met.is_some() && gait.met.is_some()) || st.wall_s >= budget_s
         },
     )?;
     Ok(WalkReport {
         seed,
-        met_at_wall_s: met.map(|m| m.0),
-        met_at_env_steps: met.map(|m| m.1),
+        met_at_wall_s: walk.met.map(|m| m.0),
+        met_at_env_steps: walk.met.map(|m| m.1),
+        gait_met_at_wall_s: gait.met.map(|m| m.0),
+        gait_met_at_env_steps: gait.met.map(|m| m.1),
         iterations: summary.iterations,
         evaluations: evals,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn met_is_the_first_of_two_passes_in_a_row() {
+        let mut s = Streak::default();
+        for (k, passed) in [true, false, true, true, false, true, true]
+            .into_iter()
+            .enumerate()
+        {
+            s.push(passed, (k as f64 * 120.0, k as u64));
+        }
+        assert_eq!(s.met, Some((240.0, 2)), "a lone pass does not count");
+    }
+
+    #[test]
+    fn the_gait_criterion_asks_each_command_and_the_trot() {
+        let ok = Measured {
+            e_vx: 0.12,
+            per_command: [0.10, 0.12, 0.14],
+            falls: 0,
+            trot_score: 0.85,
+        };
+        assert!(ok.passed() && ok.gait_passed());
+        let one_command_off = Measured {
+            per_command: [0.16, 0.10, 0.10],
+            ..ok
+        };
+        assert!(one_command_off.passed() && !one_command_off.gait_passed());
+        let no_trot = Measured {
+            trot_score: 0.79,
+            ..ok
+        };
+        assert!(no_trot.passed() && !no_trot.gait_passed());
+        let fell = Measured { falls: 1, ..ok };
+        assert!(!fell.passed() && !fell.gait_passed());
+    }
 }

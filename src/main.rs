@@ -591,18 +591,26 @@ fn run(cli: Cli) -> Result<(), Error> {
                     serde_json::to_string(&r).expect("serialisable report")
                 );
             } else {
-                match (r.met_at_wall_s, r.met_at_env_steps) {
+                let say = |what: &str, met: (Option<f64>, Option<u64>)| match met {
                     (Some(s), Some(n)) => println!(
-                        "seed {}: criterion met after {:.1} min of training ({} env steps)",
+                        "seed {}: {what} met after {:.1} min of training ({n} env steps)",
                         r.seed,
-                        s / 60.0,
-                        n
+                        s / 60.0
                     ),
                     _ => println!(
-                        "seed {}: criterion not met within {minutes} min ({} iterations)",
+                        "seed {}: {what} not met within {minutes} min ({} iterations)",
                         r.seed, r.iterations
                     ),
-                }
+                };
+                say("criterion", (r.met_at_wall_s, r.met_at_env_steps));
+                say(
+                    &format!(
+                        "criterion with the gait (each command, trot_score >= {} at {} m/s)",
+                        rhyloc::bench_walk::TROT_MIN,
+                        rhyloc::bench_walk::TROT_COMMAND_MPS
+                    ),
+                    (r.gait_met_at_wall_s, r.gait_met_at_env_steps),
+                );
             }
         }
         Command::Deploy {

@@ -348,14 +348,22 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
     ]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["met_at_wall_s"].is_null(), "{v}");
+    assert!(v["gait_met_at_wall_s"].is_null(), "{v}");
     let evals = v["evaluations"].as_array().unwrap();
     assert_eq!(evals.len(), 1);
     assert!(
         evals[0]["e_vx"].as_f64().unwrap() > THRESHOLD,
         "an untrained policy does not walk: {v}"
     );
+    assert_eq!(evals[0]["gait_passed"], false, "{v}");
+    let trot = evals[0]["trot_score"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&trot), "{v}");
     let curve = std::fs::read_to_string(dir.join("walk_curve.csv")).unwrap();
     assert_eq!(curve.lines().count(), 2);
+    assert!(
+        curve.starts_with("iteration,env_steps,wall_s,e_vx,e_vx_0.5,e_vx_1.0,e_vx_1.5,falls,trot_score_1.0,passed,gait_passed\n"),
+        "{curve}"
+    );
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["bench-walk", "--minutes", "0"],
