@@ -99,6 +99,16 @@ fn bundled_configs_parse_with_the_paper_values() {
     );
     let quick = Config::load(&dir.join("quick.toml")).unwrap();
     assert!(quick.env.num_envs <= 64);
+    // Every bundled config loads (the README's commands name them all).
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n} configs");
 }
 
 #[test]
