@@ -64,12 +64,8 @@ pub struct WalkEval {
     pub env_steps: u64,
     /// Training wall time (collection + update) when evaluated (s).
     pub wall_s: f64,
-    pub e_vx: f64,
-    /// e_vx per command (m/s), in [`COMMANDS_MPS`] order.
-    pub e_vx_per_command: [f64; 3],
-    pub falls: usize,
-    /// Mean trot score of the [`TROT_COMMAND_MPS`] episodes.
-    pub trot_score: f64,
+    #[serde(flatten)]
+    pub measured: Measured,
     /// The walking criterion (mean e_vx, no falls).
     pub passed: bool,
     /// Also e_vx ≤ threshold at each command and trot_score ≥ [`TROT_MIN`].
@@ -90,12 +86,12 @@ pub struct WalkReport {
 }
 
 /// What one evaluation measured.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize)]
 pub struct Measured {
     /// Mean e_vx over all episodes (m/s).
     pub e_vx: f64,
     /// e_vx per command, in [`COMMANDS_MPS`] order (m/s).
-    pub per_command: [f64; 3],
+    pub e_vx_per_command: [f64; 3],
     pub falls: usize,
     /// Mean trot score of the [`TROT_COMMAND_MPS`] episodes.
     pub trot_score: f64,
@@ -108,7 +104,7 @@ impl Measured {
 
     pub fn gait_passed(&self) -> bool {
         self.passed()
-            && self.per_command.iter().all(|&e| e <= THRESHOLD_MPS)
+            && self.e_vx_per_command.iter().all(|&e| e <= THRESHOLD_MPS)
             && self.trot_score >= TROT_MIN
     }
 }
@@ -131,26 +127,29 @@ pub fn criterion(
         .map(|i| [COMMANDS_MPS[i % COMMANDS_MPS.len()], 0.0, 0.0])
         .collect();
     let r = run_episodes(ac, cfg, model, &setup, &commands, pool);
+    // Per command (episode i ran COMMANDS_MPS[i % 3]): mean e_vx and mean trot score.
     let mut per = [0.0f64; 3];
+    let mut trot = [0.0f64; 3];
     let mut count = [0usize; 3];
     for (i, e) in r.iter().enumerate() {
-        per[i % 3] += e.e_vx;
-        count[i % 3] += 1;
+        let k = i % COMMANDS_MPS.len();
+        per[k] += e.e_vx;
+        trot[k] += e.trot_score;
+        count[k] += 1;
     }
     for k in 0..3 {
         per[k] /= count[k].max(1) as f64;
+        trot[k] /= count[k].max(1) as f64;
     }
-    let mean = r.iter().map(|e| e.e_vx).sum::<f64>() / r.len() as f64;
-    let trots: Vec<f64> = r
+    let trot_k = COMMANDS_MPS
         .iter()
-        .filter(|e| e.command[0] == TROT_COMMAND_MPS)
-        .map(|e| e.trot_score)
-        .collect();
+        .position(|&c| c == TROT_COMMAND_MPS)
+        .expect("TROT_COMMAND_MPS is one of COMMANDS_MPS");
     Measured {
-        e_vx: mean,
-        per_command: per,
+        e_vx: r.iter().map(|e| e.e_vx).sum::<f64>() / r.len() as f64,
+        e_vx_per_command: per,
         falls: r.iter().filter(|e| e.fell).count(),
-        trot_score: trots.iter().sum::<f64>() / trots.len().max(1) as f64,
+        trot_score: trot[trot_k],
     }
 }
 
@@ -198,7 +197,7 @@ pub fn run(
             let (passed, gait_passed) = (m.passed(), m.gait_passed());
             walk.push(passed, (st.wall_s, st.env_steps));
             gait.push(gait_passed, (st.wall_s, st.env_steps));
-            let (e_vx, per, falls, trot) = (m.e_vx, m.per_command, m.falls, m.trot_score);
+            let (e_vx, per, falls, trot) = (m.e_vx, m.e_vx_per_command, m.falls, m.trot_score);
             writeln!(
                 f,
                 "{},{},{:.1},{e_vx:.4},{:.4},{:.4},{:.4},{falls},{trot:.3},{passed},{gait_passed}",
@@ -222,14 +221,12 @@ pub fn run(
                 iteration: st.iteration,
                 env_steps: st.env_steps,
                 wall_s: st.wall_s,
-                e_vx,
-                e_vx_per_command: per,
-                falls,
-                trot_score: trot,
+                measured: m,
                 passed,
                 gait_passed,
             });
-            (walk.met.is_some() && gait.met.is_some()) || st.wall_s >= budget_s
+            // A gait pass is also a walking pass, so the gait streak ends both searches.
+            gait.met.is_some() || st.wall_s >= budget_s
         },
     )?;
     Ok(WalkReport {
@@ -263,13 +260,13 @@ mod tests {
     fn the_gait_criterion_asks_each_command_and_the_trot() {
         let ok = Measured {
             e_vx: 0.12,
-            per_command: [0.10, 0.12, 0.14],
+            e_vx_per_command: [0.10, 0.12, 0.14],
             falls: 0,
             trot_score: 0.85,
         };
         assert!(ok.passed() && ok.gait_passed());
         let one_command_off = Measured {
-            per_command: [0.16, 0.10, 0.10],
+            e_vx_per_command: [0.16, 0.10, 0.10],
             ..ok
         };
         assert!(one_command_off.passed() && !one_command_off.gait_passed());
