@@ -155,7 +155,8 @@ enum Command {
         jobs: usize,
     },
     /// Time to walk: train RHY+INC from scratch on the walking task until the walking
-    /// criterion is met twice in a row (or the budget runs out).
+    /// criterion, and the stricter one with the gait (each command, trot score at 1 m/s), are
+    /// met twice in a row (or the budget runs out).
     BenchWalk {
         /// Task configuration
         #[arg(long, default_value = "configs/walk.toml")]
