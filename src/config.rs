@@ -705,6 +705,9 @@ impl Config {
         check_range(file, "ppo.lambda", p.lambda, 0.0, 1.0)?;
         check_range(file, "ppo.reward_scale", p.reward_scale, 1e-6, 1e6)?;
         check_range(file, "ppo.init_std", p.init_std, 1e-4, 10.0)?;
+        if let Some(s) = p.init_std_rg {
+            check_range(file, "ppo.init_std_rg", s, 1e-4, 10.0)?;
+        }
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
             return Err(Error::Config {
                 file: file.into(),
@@ -794,6 +797,13 @@ mod tests {
         assert!(
             e.contains("env.randomization.latency_ms[1] = 80 is out of range; allowed 0 ..= 40"),
             "{e}"
+        );
+        let e = Config::parse("[ppo]\ninit_std_rg = 0.0\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "c.toml: ppo.init_std_rg = 0 is out of range; allowed 0.0001 ..= 10"
         );
         Config::parse("", "empty.toml").expect("all defaults are valid");
     }

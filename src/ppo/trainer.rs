@@ -19,7 +19,7 @@ use crate::env::reward::{NUM_TERMS, TERM_NAMES};
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
 use crate::nn::{Activation, Adam};
-use crate::robot::RobotModel;
+use crate::robot::{NUM_LEGS, RobotModel};
 use crate::sim::parallel;
 
 /// Where a run starts from.
@@ -152,7 +152,7 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
         Activation::Elu
     };
     let mode = cfg.env.mode;
-    let ac = ActorCritic::new(
+    let mut ac = ActorCritic::new(
         mode.obs_dim(),
         mode.act_dim(),
         &cfg.ppo.hidden,
@@ -160,6 +160,10 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
         cfg.ppo.init_std,
         &mut rng,
     );
+    if let (true, Some(s)) = (mode.has_rg(), cfg.ppo.init_std_rg) {
+        // Actions are the 4 RG frequencies first, then the 12 joints.
+        ac.head.log_std[..NUM_LEGS].fill((s as f32).ln());
+    }
     let adam = Adam::new(cfg.ppo.learning_rate as f32, &ac.param_sizes());
     let state = TrainState {
         iteration: 0,
@@ -538,6 +542,23 @@ pub fn check_finite(
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn init_std_rg_sets_only_the_rg_outputs_and_only_with_the_rg() {
+        let mut cfg = Config::default();
+        cfg.ppo.hidden = vec![8];
+        cfg.ppo.init_std = 0.8;
+        cfg.ppo.init_std_rg = Some(0.25);
+        let (_, ac, _, _) = fresh(cfg.clone(), None);
+        let std: Vec<f32> = ac.head.log_std.iter().map(|l| l.exp()).collect();
+        assert_eq!(std.len(), 16);
+        assert!(std[..4].iter().all(|s| (s - 0.25).abs() < 1e-6), "{std:?}");
+        assert!(std[4..].iter().all(|s| (s - 0.8).abs() < 1e-6), "{std:?}");
+        cfg.env.mode = crate::action::ActionMode::Inc;
+        let (_, ac, _, _) = fresh(cfg, None);
+        assert_eq!(ac.head.log_std.len(), 12);
+        assert!(ac.head.log_std.iter().all(|l| (l.exp() - 0.8).abs() < 1e-6));
+    }
 
     #[test]
     fn the_nan_guard_names_the_iteration_and_the_quantity() {

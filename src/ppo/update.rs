@@ -38,6 +38,11 @@ pub struct PpoConfig {
     /// "elu" or "tanh".
     pub activation: String,
     pub init_std: f64,
+    /// Initial std of the 4 RG-frequency outputs when it should differ from `init_std`
+    /// (RG modes only): σ = 1 on o is ±2 Hz of frequency noise at f_max 4 Hz, which
+    /// scrambles the legs' relative phases in every rollout.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_std_rg: Option<f64>,
 }
 
 impl Default for PpoConfig {
@@ -60,6 +65,7 @@ impl Default for PpoConfig {
             hidden: vec![256, 256],
             activation: "elu".into(),
             init_std: 1.0,
+            init_std_rg: None,
         }
     }
 }
