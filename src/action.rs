@@ -81,6 +81,11 @@ impl ActionMode {
         }
     }
 
+    /// Where the RG frequency outputs sit in an action: first, one per leg; empty without RG.
+    pub fn rg_outputs(self) -> std::ops::Range<usize> {
+        if self.has_rg() { 0..NUM_LEGS } else { 0..0 }
+    }
+
     /// Splits an action into (RG outputs, joint outputs); RG outputs are zero without RG.
     pub fn split(self, action: &[f32]) -> ([f32; NUM_LEGS], [f32; NUM_JOINTS]) {
         assert_eq!(
@@ -91,13 +96,9 @@ impl ActionMode {
         );
         let mut rg = [0.0; NUM_LEGS];
         let mut joints = [0.0; NUM_JOINTS];
-        let off = if self.has_rg() {
-            rg.copy_from_slice(&action[..NUM_LEGS]);
-            NUM_LEGS
-        } else {
-            0
-        };
-        joints.copy_from_slice(&action[off..off + NUM_JOINTS]);
+        let rg_out = self.rg_outputs();
+        rg[..rg_out.len()].copy_from_slice(&action[rg_out.clone()]);
+        joints.copy_from_slice(&action[rg_out.end..rg_out.end + NUM_JOINTS]);
         (rg, joints)
     }
 }

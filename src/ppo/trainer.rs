@@ -19,7 +19,7 @@ use crate::env::reward::{NUM_TERMS, TERM_NAMES};
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
 use crate::nn::{Activation, Adam};
-use crate::robot::{NUM_LEGS, RobotModel};
+use crate::robot::RobotModel;
 use crate::sim::parallel;
 
 /// Where a run starts from.
@@ -160,9 +160,8 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
         cfg.ppo.init_std,
         &mut rng,
     );
-    if let (true, Some(s)) = (mode.has_rg(), cfg.ppo.init_std_rg) {
-        // Actions are the 4 RG frequencies first, then the 12 joints.
-        ac.head.log_std[..NUM_LEGS].fill((s as f32).ln());
+    if let Some(s) = cfg.ppo.init_std_rg {
+        ac.head.log_std[mode.rg_outputs()].fill((s as f32).ln());
     }
     let adam = Adam::new(cfg.ppo.learning_rate as f32, &ac.param_sizes());
     let state = TrainState {
