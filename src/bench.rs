@@ -90,7 +90,7 @@ pub fn ppo_figures(threads: usize) -> (f64, f64) {
     let times = (0..3)
         .map(|_| {
             let t = Instant::now();
-            pool.install(|| update(&mut ac, &mut opt, &buf, &cfg, &mut rng, par));
+            pool.install(|| update(&mut ac, &mut opt, &buf, &cfg, None, &mut rng, par));
             t.elapsed().as_secs_f64()
         })
         .collect();

@@ -708,6 +708,7 @@ impl Config {
         if let Some(s) = p.init_std_rg {
             check_range(file, "ppo.init_std_rg", s, 1e-4, 10.0)?;
         }
+        check_range(file, "ppo.mirror_loss_coef", p.mirror_loss_coef, 0.0, 100.0)?;
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
             return Err(Error::Config {
                 file: file.into(),
@@ -804,6 +805,13 @@ mod tests {
         assert_eq!(
             e,
             "c.toml: ppo.init_std_rg = 0 is out of range; allowed 0.0001 ..= 10"
+        );
+        let e = Config::parse("[ppo]\nmirror_loss_coef = -1.0\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "c.toml: ppo.mirror_loss_coef = -1 is out of range; allowed 0 ..= 100"
         );
         Config::parse("", "empty.toml").expect("all defaults are valid");
     }

@@ -304,3 +304,94 @@ fn same_seed_same_rollout_for_any_thread_count() {
     assert_eq!(one, run(3, 3));
     assert_ne!(one.0, run(1, 4).0, "another seed, another rollout");
 }
+
+/// The mirror the PPO update uses (env::mirror) is the simulator's: a robot started in the
+/// mirrored pose and driven with mirrored actions under the mirrored command produces the
+/// mirrored observations.
+#[test]
+fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
+    use rhyloc::env::mirror::{self, MIRROR_LEG};
+    use rhyloc::sim::{RESET_CLEARANCE_M, Sim};
+    let m = model();
+    let mode = ActionMode::RhyInc;
+    let cfg = calm(mode, 1);
+    let p = EnvParams::new(&cfg, &m);
+    let mir = mirror::left_right(mode);
+    let cmd_a = [0.8, 0.3, 0.5];
+    let cmd_b = [cmd_a[0], -cmd_a[1], -cmd_a[2]];
+    let rhythm_a = Rhythm {
+        phase: [0.3, 2.0, 4.0, 1.1],
+        freq_hz: [0.0; 4],
+    };
+    let rhythm_b = Rhythm {
+        phase: std::array::from_fn(|l| rhythm_a.phase[MIRROR_LEG[l]]),
+        freq_hz: [0.0; 4],
+    };
+    let mut a = (
+        Sim::new(&m, &cfg.sim, Terrain::Flat),
+        rhythm_a,
+        p.joint_command.q_ref,
+        cmd_a,
+    );
+    let mut b = (
+        Sim::new(&m, &cfg.sim, Terrain::Flat),
+        rhythm_b,
+        p.joint_command.q_ref,
+        cmd_b,
+    );
+    for s in [&mut a.0, &mut b.0] {
+        s.reset(Vector::ZERO, 0.0, &p.joint_command.q_ref, RESET_CLEARANCE_M);
+    }
+    let observe = |w: &(Sim, Rhythm, [f32; 12], [f32; 3])| {
+        let mut o = vec![0.0; mode.obs_dim()];
+        let s = ObsState::from(w.0.sensors().delayed(0));
+        obs::build(mode, &w.3, &s, &w.2, &w.1, &mut o);
+        o
+    };
+    let (mut act_a, mut act_b) = (vec![0.0; mode.act_dim()], vec![0.0; mode.act_dim()]);
+    // Positions (joint angles, tilt, phases) must mirror closely at every step; velocities
+    // jump at touchdowns, where the contact solver's order shows, so most must.
+    let names = obs::names(mode);
+    let is_velocity = |i: usize| {
+        ["lin_vel", "ang_vel", "qd_"]
+            .iter()
+            .any(|p| names[i].starts_with(p))
+    };
+    let (mut worst_position, mut velocities, mut velocities_off) = (0.0f32, 0usize, 0usize);
+    for t in 0..40 {
+        // An asymmetric open-loop action: frequencies and increments differ per leg.
+        for (k, x) in act_a.iter_mut().enumerate() {
+            *x = 0.6 * (0.21 * t as f32 + 0.9 * k as f32).sin();
+        }
+        mir.act.apply(&act_a, &mut act_b);
+        for (w, act) in [(&mut a, &act_a), (&mut b, &act_b)] {
+            let (rg, joints) = mode.split(act);
+            w.1.step(&rg, p.f_max_hz, p.policy_dt_s);
+            w.2 = p.joint_command.targets(&joints, &w.2);
+            w.0.set_q_target(&w.2);
+            w.0.step_n(p.physics_steps_per_policy_step);
+        }
+        let (oa, ob) = (observe(&a), observe(&b));
+        let mut expect = vec![0.0; oa.len()];
+        mir.obs.apply(&oa, &mut expect);
+        for (i, (e, o)) in expect.iter().zip(&ob).enumerate() {
+            let d = (e - o).abs() / (1.0 + e.abs());
+            if is_velocity(i) {
+                velocities += 1;
+                velocities_off += usize::from(d > 0.05);
+            } else {
+                worst_position = worst_position.max(d);
+            }
+        }
+    }
+    let moved = (0..12).any(|j| (observe(&a)[12 + j] - p.joint_command.q_ref[j]).abs() > 0.1);
+    assert!(moved, "the action moved the joints");
+    assert!(
+        worst_position < 0.01,
+        "largest position mismatch {worst_position}"
+    );
+    assert!(
+        velocities_off * 50 <= velocities,
+        "{velocities_off} of {velocities} velocities off by more than 5 %"
+    );
+}

@@ -5,14 +5,15 @@
 use faer::Par;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rhyloc::nn::{Activation, Adam};
+use rhyloc::env::mirror::{Mirror, SignedPerm};
+use rhyloc::nn::{Activation, Adam, MlpCache};
 use rhyloc::ppo::update::{Grads, UpdateScratch, minibatch_loss_and_grad};
 use rhyloc::ppo::{ActorCritic, Environment, PpoConfig, Rollout, Transition, collect, update};
 
-#[test]
-fn ppo_loss_gradient_matches_finite_differences() {
+/// A small actor-critic and a batch of 16 samples whose ratios sit inside the clip range.
+fn small_batch() -> (ActorCritic, Rollout) {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut ac = ActorCritic::new(3, 2, &[8], Activation::Elu, 0.6, &mut rng);
+    let ac = ActorCritic::new(3, 2, &[8], Activation::Elu, 0.6, &mut rng);
     let n = 16;
     let mut buf = Rollout::new(n, 1, 3, 2);
     for v in buf
@@ -34,6 +35,13 @@ fn ppo_loss_gradient_matches_finite_differences() {
         buf.returns[i] = buf.values[i] + rng.random_range(-0.1..0.1);
         buf.advantages[i] = rng.random_range(-1.0..1.0);
     }
+    (ac, buf)
+}
+
+#[test]
+fn ppo_loss_gradient_matches_finite_differences() {
+    let (mut ac, buf) = small_batch();
+    let n = buf.len();
     let cfg = PpoConfig {
         clip: 10.0, // no clipping: a smooth loss for differencing
         value_coef: 0.7,
@@ -43,7 +51,7 @@ fn ppo_loss_gradient_matches_finite_differences() {
     let idx: Vec<usize> = (0..n).collect();
     let mut s = UpdateScratch::default();
     let mut g = Grads::new(&ac);
-    minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, &mut s, &mut g, Par::Seq);
+    minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g, Par::Seq);
     let analytic: Vec<Vec<f32>> = g.bufs().iter().map(|b| b.to_vec()).collect();
     let h = 1e-2f32;
     let mut checked = 0;
@@ -53,7 +61,8 @@ fn ppo_loss_gradient_matches_finite_differences() {
             let mut eval = |v: f32| {
                 ac.params_mut()[k][i] = v;
                 let mut g2 = Grads::new(&ac);
-                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, &mut s, &mut g2, Par::Seq).total
+                let cfg = &cfg;
+                minibatch_loss_and_grad(&ac, &buf, &idx, cfg, None, &mut s, &mut g2, Par::Seq).total
             };
             let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
             ac.params_mut()[k][i] = orig;
@@ -66,6 +75,99 @@ fn ppo_loss_gradient_matches_finite_differences() {
         }
     }
     assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
+}
+
+/// The mirror loss adds coef·∂/∂θ mean((μ_θ(M_o s) − T)²) to the actor's gradient, T =
+/// M_a μ(s) held fixed (rsl_rl's detached target), and nothing to log σ or the critic.
+#[test]
+fn mirror_loss_gradient_matches_finite_differences_with_the_target_held() {
+    let (mut ac, buf) = small_batch();
+    // A normaliser that is not the identity, so mirroring must go through raw values.
+    ac.normalizer.mean = vec![0.3, -0.2, 0.1];
+    ac.normalizer.var = vec![2.0, 0.5, 1.5];
+    let mirror = Mirror {
+        obs: SignedPerm {
+            src: vec![1, 0, 2],
+            sign: vec![1.0, 1.0, -1.0],
+        },
+        act: SignedPerm {
+            src: vec![1, 0],
+            sign: vec![-1.0, -1.0],
+        },
+    };
+    let coef = 0.5;
+    let cfg = PpoConfig {
+        clip: 10.0,
+        mirror_loss_coef: coef,
+        ..PpoConfig::default()
+    };
+    let n = buf.len();
+    let idx: Vec<usize> = (0..n).collect();
+    let mut s = UpdateScratch::default();
+    let (mut on, mut off) = (Grads::new(&ac), Grads::new(&ac));
+    let l_on = minibatch_loss_and_grad(
+        &ac,
+        &buf,
+        &idx,
+        &cfg,
+        Some(&mirror),
+        &mut s,
+        &mut on,
+        Par::Seq,
+    );
+    let l_off = minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut off, Par::Seq);
+    assert!(
+        l_on.mirror > 1e-4,
+        "a random actor is not symmetric: {}",
+        l_on.mirror
+    );
+    assert_eq!(l_off.mirror, 0.0);
+    assert!((l_on.total - l_off.total - coef * l_on.mirror).abs() < 1e-9);
+    assert_eq!(on.log_std, off.log_std);
+    assert_eq!(on.critic.bufs(), off.critic.bufs());
+    // The mirrored inputs and the fixed target, computed here independently.
+    let mut raw = vec![0.0; buf.obs.len()];
+    ac.normalizer.invert(&buf.obs, &mut raw);
+    let mut mirrored = vec![0.0; raw.len()];
+    mirror.obs.apply(&raw, &mut mirrored);
+    let mut x_m = vec![0.0; raw.len()];
+    ac.normalizer.apply(&mirrored, &mut x_m);
+    let mut cache = MlpCache::default();
+    ac.actor.forward(&buf.obs, n, &mut cache, Par::Seq);
+    let mut target = vec![0.0; cache.out.len()];
+    mirror.act.apply(&cache.out, &mut target);
+    let loss = |ac: &ActorCritic, cache: &mut MlpCache<f32>| {
+        ac.actor.forward(&x_m, n, cache, Par::Seq);
+        let sq: f64 = cache
+            .out
+            .iter()
+            .zip(&target)
+            .map(|(y, t)| ((y - t) as f64).powi(2))
+            .sum();
+        coef * sq / target.len() as f64
+    };
+    assert!((loss(&ac, &mut cache) - coef * l_on.mirror).abs() < 1e-6);
+    let (a_on, a_off) = (on.actor.bufs(), off.actor.bufs());
+    let h = 1e-2f32;
+    let mut checked = 0;
+    for k in 0..a_on.len() {
+        for i in 0..a_on[k].len() {
+            let orig = ac.params()[k][i];
+            ac.params_mut()[k][i] = orig + h;
+            let up = loss(&ac, &mut cache);
+            ac.params_mut()[k][i] = orig - h;
+            let down = loss(&ac, &mut cache);
+            ac.params_mut()[k][i] = orig;
+            let fd = (up - down) / (2.0 * h as f64);
+            let a = (a_on[k][i] - a_off[k][i]) as f64;
+            assert!(
+                (a - fd).abs() <= 1e-3 + 2e-2 * fd.abs(),
+                "actor buffer {k} entry {i}: analytic {a}, finite difference {fd}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, ac.actor.num_params());
 }
 
 /// A 1-D point mass: state (x, v), action a ∈ [−1, 1] accelerates it; reward −x² per step;
@@ -176,7 +278,7 @@ fn ppo_learns_to_bring_a_point_mass_to_rest_at_the_origin() {
             Par::Seq,
             |_, _| {},
         );
-        let stats = update(&mut ac, &mut opt, &buf, &cfg, &mut rng, Par::Seq);
+        let stats = update(&mut ac, &mut opt, &buf, &cfg, None, &mut rng, Par::Seq);
         assert!(stats.policy_loss.is_finite() && stats.value_loss.is_finite());
         if it == 2 {
             early = std::mem::take(&mut env.finished);

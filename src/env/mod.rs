@@ -4,6 +4,7 @@
 
 pub mod command;
 pub mod curriculum;
+pub mod mirror;
 pub mod obs;
 pub mod randomize;
 pub mod reward;

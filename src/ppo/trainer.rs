@@ -15,6 +15,7 @@ use super::tracking::{self, Tracking};
 use super::{ActorCritic, Rollout, collect, update};
 use crate::config::Config;
 use crate::env::curriculum::Curriculum;
+use crate::env::mirror;
 use crate::env::reward::{NUM_TERMS, TERM_NAMES};
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
@@ -89,6 +90,7 @@ fn metrics_header() -> String {
             "learning_rate",
             "action_std",
             "k_c",
+            "mirror_loss",
         ]
         .map(String::from),
     );
@@ -291,6 +293,7 @@ pub fn train_with(
     venv.k_c = curriculum.k_c as f32;
     let pool = parallel::pinned_pool(cfg.env.threads);
     let par = Par::rayon(pool.current_num_threads());
+    let mirror = (cfg.ppo.mirror_loss_coef > 0.0).then(|| mirror::left_right(cfg.env.mode));
     let mut buf = Rollout::new(
         cfg.ppo.num_steps,
         venv.num_envs(),
@@ -386,7 +389,17 @@ pub fn train_with(
             )
         });
         let t1 = Instant::now();
-        let stats = pool.install(|| update(&mut ac, &mut adam, &buf, &cfg.ppo, &mut rng, par));
+        let stats = pool.install(|| {
+            update(
+                &mut ac,
+                &mut adam,
+                &buf,
+                &cfg.ppo,
+                mirror.as_ref(),
+                &mut rng,
+                par,
+            )
+        });
         let t2 = Instant::now();
         check_finite(it, &stats, &ac, out)?;
         curriculum.advance();
@@ -426,6 +439,7 @@ pub fn train_with(
                 stats.learning_rate,
                 action_std,
                 curriculum.k_c,
+                stats.mirror_loss,
             ]
             .map(|v| format!("{v:.6e}")),
         );

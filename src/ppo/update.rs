@@ -1,5 +1,6 @@
 //! The PPO update (SPEC.md §5, rsl_rl's algorithm): clipped surrogate, clipped value loss,
-//! entropy bonus, global gradient-norm clipping, Adam, learning rate adapted to a KL target.
+//! entropy bonus, global gradient-norm clipping, Adam, learning rate adapted to a KL target;
+//! optionally rsl_rl's mirror loss, which pulls the actor towards left–right symmetry.
 
 use faer::Par;
 use rand::Rng;
@@ -8,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::actor_critic::ActorCritic;
 use super::rollout::Rollout;
+use crate::env::mirror::Mirror;
 use crate::nn::{Adam, MlpCache, MlpGrad, global_norm};
 
 /// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
@@ -43,6 +45,14 @@ pub struct PpoConfig {
     /// scrambles the legs' relative phases in every rollout.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub init_std_rg: Option<f64>,
+    /// Weight of the mirror loss mean((μ(M_o s) − M_a μ(s))²), gradient through μ(M_o s)
+    /// only (rsl_rl's symmetry loss; [`crate::env::mirror`]). 0 = off (the paper's PPO).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub mirror_loss_coef: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for PpoConfig {
@@ -66,6 +76,7 @@ impl Default for PpoConfig {
             activation: "elu".into(),
             init_std: 1.0,
             init_std_rg: None,
+            mirror_loss_coef: 0.0,
         }
     }
 }
@@ -84,6 +95,7 @@ pub struct UpdateStats {
     pub clip_fraction: f64,
     pub learning_rate: f64,
     pub grad_norm: f64,
+    pub mirror_loss: f64,
 }
 
 /// Buffers reused across minibatches.
@@ -94,6 +106,11 @@ pub struct UpdateScratch {
     critic: MlpCache<f32>,
     d_mean: Vec<f32>,
     d_value: Vec<f32>,
+    obs_raw: Vec<f32>,
+    obs_mirror: Vec<f32>,
+    actor_mirror: MlpCache<f32>,
+    mean_target: Vec<f32>,
+    d_mirror: Vec<f32>,
 }
 
 /// Gradients of the PPO loss, shaped like [`ActorCritic::params`].
@@ -140,16 +157,22 @@ pub struct MinibatchLoss {
     /// Mean KL(π_old ‖ π) over the minibatch.
     pub kl: f64,
     pub clip_fraction: f64,
-    /// policy + value_coef·value − entropy_coef·entropy: what the gradients are of.
+    /// mean((μ(M_o s) − M_a μ(s))²) over samples and action entries (0 without a mirror).
+    pub mirror: f64,
+    /// policy + value_coef·value − entropy_coef·entropy + mirror_loss_coef·mirror, with
+    /// M_a μ(s) held fixed: what the gradients are of.
     pub total: f64,
 }
 
-/// Loss and gradients (written into `g`, not accumulated) of the samples `idx` of `buf`.
+/// Loss and gradients (written into `g`, not accumulated) of the samples `idx` of `buf`;
+/// with a `mirror` and `cfg.mirror_loss_coef > 0`, the mirror loss is part of both.
+#[allow(clippy::too_many_arguments)]
 pub fn minibatch_loss_and_grad(
     ac: &ActorCritic,
     buf: &Rollout,
     idx: &[usize],
     cfg: &PpoConfig,
+    mirror: Option<&Mirror>,
     s: &mut UpdateScratch,
     g: &mut Grads,
     par: Par,
@@ -226,6 +249,12 @@ pub fn minibatch_loss_and_grad(
         .backward(&mut s.actor, &s.d_mean, &mut g.actor, None, par);
     ac.critic
         .backward(&mut s.critic, &s.d_value, &mut g.critic, None, par);
+    let mirror_loss = match mirror {
+        Some(m) if cfg.mirror_loss_coef > 0.0 => {
+            mirror_loss_and_grad(ac, m, cfg.mirror_loss_coef as f32, mb, s, g, par)
+        }
+        _ => 0.0,
+    };
     let entropy = ac.head.entropy() as f64;
     let (policy, value) = (pl / mb as f64, vl / mb as f64);
     MinibatchLoss {
@@ -234,8 +263,49 @@ pub fn minibatch_loss_and_grad(
         entropy,
         kl: kl / mb as f64,
         clip_fraction: clipped as f64 / mb as f64,
-        total: policy + cfg.value_coef * value - cfg.entropy_coef * entropy,
+        mirror: mirror_loss,
+        total: policy + cfg.value_coef * value - cfg.entropy_coef * entropy
+            + cfg.mirror_loss_coef * mirror_loss,
     }
+}
+
+/// The mirror loss of the minibatch in `s.obs` (normalised), whose actor pass is in
+/// `s.actor`: mirrors the raw observations (the normaliser is not symmetric), runs the
+/// actor on them, and accumulates coef·∂/∂θ of mean((μ(M_o s) − M_a μ(s))²) into `g.actor`.
+fn mirror_loss_and_grad(
+    ac: &ActorCritic,
+    m: &Mirror,
+    coef: f32,
+    mb: usize,
+    s: &mut UpdateScratch,
+    g: &mut Grads,
+    par: Par,
+) -> f64 {
+    let ad = ac.act_dim();
+    s.obs_raw.resize(s.obs.len(), 0.0);
+    s.obs_mirror.resize(s.obs.len(), 0.0);
+    ac.normalizer.invert(&s.obs, &mut s.obs_raw);
+    m.obs.apply(&s.obs_raw, &mut s.obs_mirror);
+    ac.normalizer.apply(&s.obs_mirror, &mut s.obs_raw);
+    ac.actor.forward(&s.obs_raw, mb, &mut s.actor_mirror, par);
+    s.mean_target.resize(mb * ad, 0.0);
+    m.act.apply(&s.actor.out, &mut s.mean_target);
+    let n = (mb * ad) as f32;
+    s.d_mirror.resize(mb * ad, 0.0);
+    let mut sq = 0.0f64;
+    for ((d, &y), &t) in s
+        .d_mirror
+        .iter_mut()
+        .zip(&s.actor_mirror.out)
+        .zip(&s.mean_target)
+    {
+        let e = y - t;
+        sq += (e * e) as f64;
+        *d = coef * 2.0 * e / n;
+    }
+    ac.actor
+        .backward(&mut s.actor_mirror, &s.d_mirror, &mut g.actor, None, par);
+    sq / n as f64
 }
 
 /// One PPO update over `buf`: `learning_epochs` passes of `num_minibatches` shuffled
@@ -245,6 +315,7 @@ pub fn update(
     opt: &mut Adam<f32>,
     buf: &Rollout,
     cfg: &PpoConfig,
+    mirror: Option<&Mirror>,
     rng: &mut impl Rng,
     par: Par,
 ) -> UpdateStats {
@@ -259,7 +330,7 @@ pub fn update(
     for _ in 0..cfg.learning_epochs {
         order.shuffle(rng);
         for chunk in order.chunks_exact(mb) {
-            let loss = minibatch_loss_and_grad(ac, buf, chunk, cfg, &mut s, &mut g, par);
+            let loss = minibatch_loss_and_grad(ac, buf, chunk, cfg, mirror, &mut s, &mut g, par);
             if cfg.desired_kl > 0.0 {
                 if loss.kl > 2.0 * cfg.desired_kl {
                     opt.lr = (opt.lr / 1.5).max(LR_MIN);
@@ -282,6 +353,7 @@ pub fn update(
             stats.kl += loss.kl;
             stats.clip_fraction += loss.clip_fraction;
             stats.grad_norm += norm as f64;
+            stats.mirror_loss += loss.mirror;
             count += 1;
         }
     }
@@ -292,6 +364,7 @@ pub fn update(
     stats.kl /= c;
     stats.clip_fraction /= c;
     stats.grad_norm /= c;
+    stats.mirror_loss /= c;
     stats.learning_rate = opt.lr as f64;
     stats
 }
