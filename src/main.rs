@@ -427,10 +427,15 @@ fn run(cli: Cli) -> Result<(), Error> {
                     for t in &f.tracking {
                         println!("tracking {}: mean error {:.3}", t.axis, t.mean_abs_error);
                     }
+                    let pairs = &f.gait.pairs;
                     println!(
-                        "gait: {:?}{}",
+                        "gait: {:?}{}, {} (contacts agree: diagonal pairs {:.2}, front/hind pairs {:.2}, same side {:.2})",
                         f.gait.verdict,
-                        f.gait.leg.map(|l| format!(" ({l})")).unwrap_or_default()
+                        f.gait.leg.map(|l| format!(" ({l})")).unwrap_or_default(),
+                        f.gait.pattern,
+                        pairs.diagonal,
+                        pairs.lateral,
+                        pairs.same_side
                     );
                     for (l, st) in f.gait.legs.iter().zip(&f.stance) {
                         println!(

@@ -31,6 +31,25 @@ fn a_trot_is_a_success() {
 }
 
 #[test]
+fn footfall_patterns_are_named_from_pair_agreement() {
+    let cases = [
+        ([0.0, 0.5, 0.5, 0.0], "trot"),
+        ([0.0, 0.5, 0.0, 0.5], "pace"),
+        ([0.0, 0.0, 0.5, 0.5], "bound"),
+        ([0.0, 0.0, 0.0, 0.0], "pronk or stand"),
+        ([0.0, 0.25, 0.5, 0.75], "mixed"),
+    ];
+    for (offset, name) in cases {
+        let (c, h) = gait(offset, [0.5; 4], [0.06; 4]);
+        let r = classify(&c, &h);
+        assert_eq!(r.pattern, name, "{offset:?}: {:?}", r.pairs);
+    }
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
+    let p = classify(&c, &h).pairs;
+    assert_eq!((p.diagonal, p.lateral, p.same_side), (1.0, 0.0, 0.0));
+}
+
+#[test]
 fn a_leg_that_never_leaves_the_ground_is_dragging() {
     // RL always down.
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 1.0], [0.06; 4]);

@@ -1,6 +1,7 @@
 //! The gait verdict of the paper's Fig. 3: success, or Failure I (a leg dragging: it never
 //! clears the ground) or Failure II (a leg hanging: it never touches down), from each leg's
-//! duty factor and swing clearance over an episode.
+//! duty factor and swing clearance over an episode; and which footfall pattern the legs
+//! keep (trot, pace, bound), from how their contacts line up in pairs.
 
 use serde::Serialize;
 
@@ -13,6 +14,9 @@ pub const CLEARANCE_MIN_M: f32 = 0.01;
 pub const DUTY_DRAGGING: f64 = 0.97;
 /// A leg in contact at most this share of the time never touches down: hanging.
 pub const DUTY_HANGING: f64 = 0.03;
+/// A footfall pattern is named when its pairs' contacts agree at least this share of the
+/// time (and more than the other kinds of pair do).
+pub const PATTERN_AGREEMENT_MIN: f64 = 0.75;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LegGait {
@@ -43,12 +47,62 @@ impl Verdict {
     }
 }
 
+/// The share of the time both legs of a pair are in the same state (both down or both
+/// up), averaged over the two pairs of each kind.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PairAgreement {
+    /// FR–FL and RR–RL: together in a bound (or a pronk).
+    pub lateral: f64,
+    /// FR–RL and FL–RR: together in a trot.
+    pub diagonal: f64,
+    /// FR–RR and FL–RL: together in a pace.
+    pub same_side: f64,
+}
+
+impl PairAgreement {
+    /// Legs: 0 FR, 1 FL, 2 RR, 3 RL.
+    pub fn of(contacts: &[[bool; NUM_LEGS]]) -> Self {
+        let n = contacts.len().max(1) as f64;
+        let agree =
+            |a: usize, b: usize| contacts.iter().filter(|c| c[a] == c[b]).count() as f64 / n;
+        PairAgreement {
+            lateral: 0.5 * (agree(0, 1) + agree(2, 3)),
+            diagonal: 0.5 * (agree(0, 3) + agree(1, 2)),
+            same_side: 0.5 * (agree(0, 2) + agree(1, 3)),
+        }
+    }
+
+    /// "trot", "pace" or "bound" when one kind of pair agrees at least
+    /// [`PATTERN_AGREEMENT_MIN`] of the time and more than the others; "pronk or stand"
+    /// when all do; otherwise "mixed".
+    pub fn pattern(&self) -> &'static str {
+        let kinds = [
+            (self.diagonal, "trot"),
+            (self.same_side, "pace"),
+            (self.lateral, "bound"),
+        ];
+        let high: Vec<&str> = kinds
+            .iter()
+            .filter(|(a, _)| *a >= PATTERN_AGREEMENT_MIN)
+            .map(|(_, n)| *n)
+            .collect();
+        match high.as_slice() {
+            [one] => one,
+            [_, _, _] => "pronk or stand",
+            _ => "mixed",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GaitReport {
     pub verdict: Verdict,
     /// The leg that failed, if one did.
     pub leg: Option<&'static str>,
     pub legs: Vec<LegGait>,
+    pub pairs: PairAgreement,
+    /// [`PairAgreement::pattern`] of `pairs`.
+    pub pattern: &'static str,
 }
 
 /// Classifies per-step contacts and foot heights (m) of one episode.
@@ -86,7 +140,14 @@ pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]
         (None, Some(g)) => (Verdict::FailureDragging, Some(g.leg)),
         (None, None) => (Verdict::Success, None),
     };
-    GaitReport { verdict, leg, legs }
+    let pairs = PairAgreement::of(contacts);
+    GaitReport {
+        verdict,
+        leg,
+        legs,
+        pairs,
+        pattern: pairs.pattern(),
+    }
 }
 
 /// How well a leg stands: how fast its foot slides while in contact, and how often the

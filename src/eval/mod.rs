@@ -48,12 +48,8 @@ pub fn trot_score(contacts: &[[bool; NUM_LEGS]]) -> f64 {
     if contacts.is_empty() {
         return 0.0;
     }
-    let n = contacts.len() as f64;
-    // Legs: 0 FR, 1 FL, 2 RR, 3 RL. Diagonals: FR–RL, FL–RR. Lateral pairs: FR–FL, RR–RL.
-    let agree = |a: usize, b: usize| contacts.iter().filter(|c| c[a] == c[b]).count() as f64 / n;
-    let diagonal = 0.5 * (agree(0, 3) + agree(1, 2));
-    let lateral = 0.5 * (agree(0, 1) + agree(2, 3));
-    (diagonal - lateral).clamp(0.0, 1.0)
+    let p = gait::PairAgreement::of(contacts);
+    (p.diagonal - p.lateral).clamp(0.0, 1.0)
 }
 
 /// What happened at every policy step of the scored window of an episode.
