@@ -603,9 +603,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                         r.seed,
                         s / 60.0
                     ),
+                    // A run stopped with Ctrl-C ends before its budget: say when.
                     _ => println!(
-                        "seed {}: {what} not met within {minutes} min ({} iterations)",
-                        r.seed, r.iterations
+                        "seed {}: {what} not met (last evaluation at {:.1} min of training; {} iterations; budget {minutes} min)",
+                        r.seed,
+                        r.evaluations.last().map_or(0.0, |e| e.wall_s) / 60.0,
+                        r.iterations
                     ),
                 };
                 say("criterion", (r.met_at_wall_s, r.met_at_env_steps));
