@@ -18,7 +18,7 @@ use crate::robot::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS};
 pub const MIRROR_LEG: [usize; NUM_LEGS] = [1, 0, 3, 2];
 
 /// A signed permutation of a vector: `out[i] = sign[i] · x[src[i]]`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SignedPerm {
     pub src: Vec<usize>,
     pub sign: Vec<f32>,
@@ -49,15 +49,17 @@ impl SignedPerm {
         self.sign.push(sign);
     }
 
-    /// Appends a 3-vector block starting at `at` with per-axis signs.
-    fn push_vec3(&mut self, at: usize, signs: [f32; 3]) {
+    /// Appends the next 3-vector block with per-axis signs.
+    fn push_vec3(&mut self, signs: [f32; 3]) {
+        let at = self.len();
         for (a, s) in signs.into_iter().enumerate() {
             self.push(at + a, s);
         }
     }
 
-    /// Appends 12 joint values starting at `at`: legs swapped, ab/ad negated.
-    fn push_joints(&mut self, at: usize) {
+    /// Appends the next 12 joint values: legs swapped, ab/ad negated.
+    fn push_joints(&mut self) {
+        let at = self.len();
         for j in 0..NUM_JOINTS {
             let (leg, role) = (j / JOINTS_PER_LEG, j % JOINTS_PER_LEG);
             let sign = if role == 0 { -1.0 } else { 1.0 };
@@ -65,8 +67,9 @@ impl SignedPerm {
         }
     }
 
-    /// Appends one value per leg (`width` values each) starting at `at`, legs swapped.
-    fn push_per_leg(&mut self, at: usize, width: usize) {
+    /// Appends the next per-leg block (`width` values per leg), legs swapped.
+    fn push_per_leg(&mut self, width: usize) {
+        let at = self.len();
         for partner in MIRROR_LEG {
             for k in 0..width {
                 self.push(at + partner * width + k, 1.0);
@@ -87,31 +90,26 @@ const LATERAL: [f32; 3] = [1.0, -1.0, 1.0];
 const AXIAL: [f32; 3] = [-1.0, 1.0, -1.0];
 
 /// The left–right mirror of `mode`'s observation ([`super::obs`]) and action
-/// ([`ActionMode::split`]) layouts.
+/// ([`ActionMode::split`]) layouts, block by block in their order.
 pub fn left_right(mode: ActionMode) -> Mirror {
-    let mut obs = SignedPerm {
-        src: Vec::new(),
-        sign: Vec::new(),
-    };
-    // Command (v̂x, v̂y, ω̂z).
-    obs.push_vec3(0, [1.0, -1.0, -1.0]);
-    obs.push_vec3(3, LATERAL);
-    obs.push_vec3(6, AXIAL);
-    obs.push_vec3(9, LATERAL);
-    for block in 0..3 {
-        obs.push_joints(12 + block * NUM_JOINTS);
+    let mut obs = SignedPerm::default();
+    // Command (v̂x, v̂y, ω̂z), linear velocity, angular velocity, gravity.
+    obs.push_vec3([1.0, -1.0, -1.0]);
+    obs.push_vec3(LATERAL);
+    obs.push_vec3(AXIAL);
+    obs.push_vec3(LATERAL);
+    // q, q̇, q_e.
+    for _ in 0..3 {
+        obs.push_joints();
     }
-    let mut act = SignedPerm {
-        src: Vec::new(),
-        sign: Vec::new(),
-    };
+    let mut act = SignedPerm::default();
     if mode.has_rg() {
-        let at = 12 + 3 * NUM_JOINTS;
-        obs.push_per_leg(at, 2);
-        obs.push_per_leg(at + 2 * NUM_LEGS, 1);
-        act.push_per_leg(0, 1);
+        // (sin φ, cos φ) per leg, then the frequencies; the action's frequency outputs.
+        obs.push_per_leg(2);
+        obs.push_per_leg(1);
+        act.push_per_leg(1);
     }
-    act.push_joints(act.len());
+    act.push_joints();
     assert_eq!(obs.len(), mode.obs_dim(), "mirror of the observation");
     assert_eq!(act.len(), mode.act_dim(), "mirror of the action");
     Mirror { obs, act }

@@ -107,6 +107,7 @@ pub struct UpdateScratch {
     d_mean: Vec<f32>,
     d_value: Vec<f32>,
     obs_raw: Vec<f32>,
+    obs_raw_mirror: Vec<f32>,
     obs_mirror: Vec<f32>,
     actor_mirror: MlpCache<f32>,
     mean_target: Vec<f32>,
@@ -282,12 +283,14 @@ fn mirror_loss_and_grad(
     par: Par,
 ) -> f64 {
     let ad = ac.act_dim();
-    s.obs_raw.resize(s.obs.len(), 0.0);
-    s.obs_mirror.resize(s.obs.len(), 0.0);
+    for b in [&mut s.obs_raw, &mut s.obs_raw_mirror, &mut s.obs_mirror] {
+        b.resize(s.obs.len(), 0.0);
+    }
     ac.normalizer.invert(&s.obs, &mut s.obs_raw);
-    m.obs.apply(&s.obs_raw, &mut s.obs_mirror);
-    ac.normalizer.apply(&s.obs_mirror, &mut s.obs_raw);
-    ac.actor.forward(&s.obs_raw, mb, &mut s.actor_mirror, par);
+    m.obs.apply(&s.obs_raw, &mut s.obs_raw_mirror);
+    ac.normalizer.apply(&s.obs_raw_mirror, &mut s.obs_mirror);
+    ac.actor
+        .forward(&s.obs_mirror, mb, &mut s.actor_mirror, par);
     s.mean_target.resize(mb * ad, 0.0);
     m.act.apply(&s.actor.out, &mut s.mean_target);
     let n = (mb * ad) as f32;
