@@ -108,6 +108,10 @@ enum Command {
         /// Episode length (s)
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
+        /// Seed of the hills, the pushes and the start states; more seeds, more episodes to
+        /// count falls over [default: 12345, the learning curves' seed]
+        #[arg(long)]
+        seed: Option<u64>,
         /// Robot description [default: assets/mini_cheetah.urdf]
         #[arg(long)]
         urdf: Option<PathBuf>,
@@ -365,6 +369,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             terrain,
             pushes,
             seconds,
+            seed,
             urdf,
             json,
         } => {
@@ -462,7 +467,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 pushes,
                 episode_s: seconds,
                 score_from_s: 1.0,
-                seed: rhyloc::ppo::tracking::SEED,
+                seed: seed.unwrap_or(rhyloc::ppo::tracking::SEED),
             };
             let pool = rhyloc::sim::parallel::pinned_pool(0);
             let report = rhyloc::eval::evaluate(&ck.ac, &ck.config, &model, &setup, &pool);

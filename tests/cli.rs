@@ -322,6 +322,28 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     ]);
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("trot_score"));
+    // --seed draws other hills and pushes, and the same seed the same episodes.
+    let hills = |seed: &str| {
+        let out = succeeds(&[
+            "eval",
+            "--checkpoint",
+            ck.to_str().unwrap(),
+            "--seconds",
+            "2",
+            "--terrain",
+            "hills",
+            "--pushes",
+            "--seed",
+            seed,
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["per_episode"].clone()
+    };
+    let (a, b) = (hills("1"), hills("2"));
+    assert!(a.as_array().is_some_and(|e| e.len() == 11), "{a}");
+    assert_ne!(a, b);
+    assert_eq!(a, hills("1"));
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["eval", "--checkpoint", "no.safetensors"],
