@@ -310,40 +310,33 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     assert_eq!(v["episodes"], 11);
     // An untrained policy does not track 0.3–2 m/s.
     assert!(v["e_vx"].as_f64().unwrap() > 0.2, "{v}");
-    let out = rhyloc(&[
-        "eval",
-        "--checkpoint",
-        ck.to_str().unwrap(),
-        "--seconds",
-        "2",
-        "--terrain",
-        "hills",
-        "--pushes",
-    ]);
-    assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("trot_score"));
-    // --seed draws other hills and pushes, and the same seed the same episodes.
-    let hills = |seed: &str| {
-        let out = succeeds(&[
+    // On hills with pushes; --seed draws other hills and pushes, the same seed the same
+    // episodes.
+    let hills = |extra: &[&str]| {
+        let ck = ck.to_str().unwrap();
+        let args = [
             "eval",
             "--checkpoint",
-            ck.to_str().unwrap(),
+            ck,
             "--seconds",
             "2",
             "--terrain",
             "hills",
             "--pushes",
-            "--seed",
-            seed,
-            "--json",
-        ]);
+        ];
+        succeeds(&[&args[..], extra].concat())
+    };
+    let text = hills(&[]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("trot_score"));
+    let per_episode = |seed: &str| {
+        let out = hills(&["--seed", seed, "--json"]);
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         v["per_episode"].clone()
     };
-    let (a, b) = (hills("1"), hills("2"));
+    let (a, b) = (per_episode("1"), per_episode("2"));
     assert!(a.as_array().is_some_and(|e| e.len() == 11), "{a}");
     assert_ne!(a, b);
-    assert_eq!(a, hills("1"));
+    assert_eq!(a, per_episode("1"));
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["eval", "--checkpoint", "no.safetensors"],
