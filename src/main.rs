@@ -110,7 +110,7 @@ enum Command {
         seconds: f64,
         /// Seed of the hills, the pushes and the start states; more seeds, more episodes to
         /// count falls over [default: 12345, the learning curves' seed]
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["out", "run", "sweep"])]
         seed: Option<u64>,
         /// Robot description [default: assets/mini_cheetah.urdf]
         #[arg(long)]

@@ -346,6 +346,10 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         &["eval", "--checkpoint", "no.safetensors", "--seconds", "1"],
         "--seconds: must be in [2, 3600], got 1",
     );
+    fails_with(
+        &["eval", "--checkpoint", "x", "--out", "d", "--seed", "1"],
+        "'--out <OUT>' cannot be used with '--seed <SEED>'",
+    );
 }
 
 #[test]
