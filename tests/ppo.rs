@@ -61,8 +61,8 @@ fn ppo_loss_gradient_matches_finite_differences() {
             let mut eval = |v: f32| {
                 ac.params_mut()[k][i] = v;
                 let mut g2 = Grads::new(&ac);
-                let cfg = &cfg;
-                minibatch_loss_and_grad(&ac, &buf, &idx, cfg, None, &mut s, &mut g2, Par::Seq).total
+                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g2, Par::Seq)
+                    .total
             };
             let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
             ac.params_mut()[k][i] = orig;
