@@ -273,6 +273,10 @@ pub fn minibatch_loss_and_grad(
 /// The mirror loss of the minibatch in `s.obs` (normalised), whose actor pass is in
 /// `s.actor`: mirrors the raw observations (the normaliser is not symmetric), runs the
 /// actor on them, and accumulates coef·∂/∂θ of mean((μ(M_o s) − M_a μ(s))²) into `g.actor`.
+/// The raw values are recovered with the normaliser's current statistics, which moved a
+/// little during the rollout (each step was normalised with the statistics of its time),
+/// so they are close, not exact; storing the raw observations in the rollout would make
+/// them exact.
 fn mirror_loss_and_grad(
     ac: &ActorCritic,
     m: &Mirror,
