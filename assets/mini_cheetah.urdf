@@ -7,6 +7,12 @@
   backwards). Trunk: Cheetah-Software's 3.3 kg body plus 2.248 kg of electronics and battery
   (inertia scaled by the same factor, 1.681) so that the robot weighs 10.5 kg in all.
   Shank inertia: a rod along z (ixx = iyy = 248e-6, izz = 6e-6 kg m^2).
+  Thigh inertia: Cheetah-Software's diagonal (1983, 2103, 408)e-6 kg m^2 without its products
+  of inertia (ixy 245e-6, ixz 13e-6, iyz 1.5e-6): with them the principal moments are
+  (408, 1791, 2295)e-6, and 408 + 1791 < 2295 breaks the triangle inequality, which no real
+  body does (MuJoCo refuses it, rhyloc's loader too). The diagonal alone is a valid body and
+  is what MuJoCo's users of this robot run.
+  Rotor inertia is not in this file: it acts in joint space (the simulator's armature).
   Collision: primitives only. Feet are spheres of radius 0.02 m on fixed joints.
 -->
 <robot name="mini_cheetah">
@@ -45,7 +51,7 @@
     <inertial>
       <origin xyz="0 -0.016 -0.02" rpy="0 0 0"/>
       <mass value="0.634"/>
-      <inertia ixx="0.001983" ixy="-0.000245" ixz="0.000013" iyy="0.002103" iyz="-1.5e-06" izz="0.000408"/>
+      <inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="0.000408"/>
     </inertial>
     <visual><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></visual>
     <collision><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></collision>
@@ -99,7 +105,7 @@
     <inertial>
       <origin xyz="0 0.016 -0.02" rpy="0 0 0"/>
       <mass value="0.634"/>
-      <inertia ixx="0.001983" ixy="0.000245" ixz="0.000013" iyy="0.002103" iyz="1.5e-06" izz="0.000408"/>
+      <inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="0.000408"/>
     </inertial>
     <visual><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></visual>
     <collision><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></collision>
@@ -153,7 +159,7 @@
     <inertial>
       <origin xyz="0 -0.016 -0.02" rpy="0 0 0"/>
       <mass value="0.634"/>
-      <inertia ixx="0.001983" ixy="-0.000245" ixz="0.000013" iyy="0.002103" iyz="-1.5e-06" izz="0.000408"/>
+      <inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="0.000408"/>
     </inertial>
     <visual><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></visual>
     <collision><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></collision>
@@ -207,7 +213,7 @@
     <inertial>
       <origin xyz="0 0.016 -0.02" rpy="0 0 0"/>
       <mass value="0.634"/>
-      <inertia ixx="0.001983" ixy="0.000245" ixz="0.000013" iyy="0.002103" iyz="1.5e-06" izz="0.000408"/>
+      <inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="0.000408"/>
     </inertial>
     <visual><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></visual>
     <collision><origin xyz="0 0 -0.1045" rpy="0 0 0"/><geometry><capsule radius="0.018" length="0.173"/></geometry></collision>

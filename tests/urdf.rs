@@ -150,3 +150,84 @@ fn malformed_xml_and_missing_files_are_reported() {
         "{e}"
     );
 }
+
+#[test]
+fn an_impossible_inertia_is_refused_with_the_link_and_the_inequality() {
+    // Cheetah-Software's thigh tensor with its products of inertia: principal moments
+    // (408, 1791, 2295)e-6, and 408 + 1791 < 2295.
+    let thigh =
+        r#"<inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="0.000408"/>"#;
+    assert!(BUNDLED.contains(thigh));
+    let impossible = BUNDLED.replacen(
+        thigh,
+        r#"<inertia ixx="0.001983" ixy="-0.000245" ixz="0.000013" iyy="0.002103" iyz="-1.5e-06" izz="0.000408"/>"#,
+        1,
+    );
+    let e = err_of(&impossible);
+    assert!(e.starts_with("test.urdf: link 'FR_thigh': "), "{e}");
+    assert!(e.contains("triangle inequality"), "{e}");
+    assert!(e.contains("4.078925e-4 + 1.790823e-3 < 2.295285e-3"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    // A negative principal moment.
+    let negative = BUNDLED.replacen(
+        thigh,
+        r#"<inertia ixx="0.001983" ixy="0" ixz="0" iyy="0.002103" iyz="0" izz="-0.000408"/>"#,
+        1,
+    );
+    let e = err_of(&negative);
+    assert!(
+        e.contains("link 'FR_thigh'") && e.contains("negative principal moment"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_moving_body_must_have_a_positive_definite_inertia_but_a_merged_point_mass_may_not() {
+    let shank =
+        r#"<inertia ixx="0.000248" ixy="0" ixz="0" iyy="0.000248" iyz="0" izz="0.000006"/>"#;
+    let point = BUNDLED.replacen(
+        shank,
+        r#"<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+        1,
+    );
+    let e = err_of(&point);
+    assert!(
+        e.contains("link 'FR_shank'") && e.contains("not positive definite"),
+        "{e}"
+    );
+    // The same shank with a point-mass foot fixed 0.18 m below it: the merged body has
+    // inertia about two axes only, still singular about the rod's own axis.
+    let foot = r#"<link name="FR_foot">"#;
+    let with_foot_mass = point.replacen(
+        foot,
+        r#"<link name="FR_foot"><inertial><mass value="0.01"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#,
+        1,
+    );
+    assert!(err_of(&with_foot_mass).contains("not positive definite"));
+    // A point-mass foot on the bundled (positive definite) shank loads.
+    let ok = BUNDLED.replacen(
+        foot,
+        r#"<link name="FR_foot"><inertial><mass value="0.01"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#,
+        1,
+    );
+    let m = urdf::parse(&ok, "ok.urdf").expect("a point mass merged into a body is valid");
+    assert!((m.legs[0].bodies[2].inertial.mass_kg - 0.074).abs() < 1e-12);
+}
+
+#[test]
+fn a_negative_mass_is_refused() {
+    let e = err_of(&BUNDLED.replacen(r#"<mass value="0.634"/>"#, r#"<mass value="-0.634"/>"#, 1));
+    assert!(
+        e.contains("link 'FR_thigh': mass must be finite and non-negative, got -0.634"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_zero_length_joint_axis_is_refused() {
+    let e = err_of(&BUNDLED.replacen(r#"<axis xyz="0 -1 0"/>"#, r#"<axis xyz="0 0 0"/>"#, 1));
+    assert!(
+        e.contains("joint 'FR_hip_joint' has a zero rotation axis"),
+        "{e}"
+    );
+}

@@ -59,16 +59,54 @@ struct MassAcc {
     inertia_origin: Matrix3<f64>,
 }
 
+/// Relative tolerance of the inertia checks (of the largest principal moment): URDFs print
+/// their tensors to a few digits, and a thin rod or a point mass sits exactly on the bound.
+pub const INERTIA_REL_TOL: f64 = 1e-6;
+
+/// Why a link's inertia tensor cannot belong to a real body, or `None` if it can: every
+/// principal moment non-negative (positive when `definite`), and each at most the sum of the
+/// other two (the triangle inequality, which holds for every mass distribution). Checked on
+/// the principal moments, so it does not depend on the frame the tensor is written in.
+pub fn inertia_violation(i: &Matrix3<f64>, definite: bool) -> Option<String> {
+    if !i.iter().all(|v| v.is_finite()) {
+        return Some("the inertia tensor is not finite".into());
+    }
+    let mut ev: Vec<f64> = i.symmetric_eigenvalues().iter().copied().collect();
+    ev.sort_by(f64::total_cmp);
+    let tol = INERTIA_REL_TOL * ev[2].abs().max(f64::MIN_POSITIVE);
+    let [a, b, c] = [ev[0], ev[1], ev[2]];
+    if definite && a <= tol {
+        return Some(format!(
+            "the inertia tensor is not positive definite (principal moments {a:.6e}, {b:.6e}, {c:.6e} kg m^2)"
+        ));
+    }
+    if a < -tol {
+        return Some(format!(
+            "the inertia tensor has a negative principal moment ({a:.6e}, {b:.6e}, {c:.6e} kg m^2)"
+        ));
+    }
+    if a + b < c - tol {
+        return Some(format!(
+            "the inertia tensor violates the triangle inequality: principal moments {a:.6e} + \
+             {b:.6e} < {c:.6e} kg m^2 (no mass distribution has them)"
+        ));
+    }
+    None
+}
+
+fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
+    Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    )
+}
+
 impl MassAcc {
     fn add(&mut self, inertial: &urdf_rs::Inertial, link_in_body: &Isometry3<f64>) {
         let m = inertial.mass.value;
         if m <= 0.0 {
             return;
         }
-        let i = &inertial.inertia;
-        let i_local = Matrix3::new(
-            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-        );
+        let i_local = inertia_matrix(&inertial.inertia);
         let frame = link_in_body * iso(&inertial.origin);
         let r = frame.rotation.to_rotation_matrix();
         let i_body = r.matrix() * i_local * r.matrix().transpose();
@@ -213,6 +251,7 @@ impl<'a> Builder<'a> {
         let mut stack: Vec<(&'a str, Isometry3<f64>)> = vec![(start, Isometry3::identity())];
         while let Some((name, pose)) = stack.pop() {
             let link = self.links[name];
+            self.check_inertial(link)?;
             m.mass.add(&link.inertial, &pose);
             for c in &link.collision {
                 let shape = self.shape(&c.geometry, name)?;
@@ -238,12 +277,42 @@ impl<'a> Builder<'a> {
         Ok(m)
     }
 
-    fn body(m: &Merged) -> Body {
-        Body {
-            link: m.link.to_string(),
-            inertial: m.mass.finish(),
-            colliders: m.colliders.iter().map(|(c, _)| *c).collect(),
+    /// A link's own mass and inertia as written: a finite, non-negative mass, and for a
+    /// link with mass a tensor some mass distribution has (it may be singular: a point
+    /// mass or a thin rod merged into a larger body is fine).
+    fn check_inertial(&self, link: &urdf_rs::Link) -> Result<(), Error> {
+        let m = link.inertial.mass.value;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(self.err(format!(
+                "link '{}': mass must be finite and non-negative, got {m}",
+                link.name
+            )));
         }
+        if m > 0.0
+            && let Some(why) = inertia_violation(&inertia_matrix(&link.inertial.inertia), false)
+        {
+            return Err(self.err(format!("link '{}': {why}", link.name)));
+        }
+        Ok(())
+    }
+
+    /// The simulated body of a merged link group; a moving body's inertia about its
+    /// centre of mass must be positive definite (a rigid body with a zero principal moment
+    /// has no defined rotation about that axis).
+    fn body(&self, m: &Merged) -> Result<Body, Error> {
+        let inertial = m.mass.finish();
+        let i = Matrix3::from_fn(|r, c| inertial.inertia[r][c]);
+        if let Some(why) = inertia_violation(&i, true) {
+            return Err(self.err(format!(
+                "link '{}' (with the links fixed to it): {why}",
+                m.link
+            )));
+        }
+        Ok(Body {
+            link: m.link.to_string(),
+            inertial,
+            colliders: m.colliders.iter().map(|(c, _)| *c).collect(),
+        })
     }
 
     fn revolute(&self, j: &urdf_rs::Joint, parent_pose: &Isometry3<f64>) -> Result<Joint, Error> {
@@ -309,10 +378,10 @@ impl<'a> Builder<'a> {
             slots[slot] = Some(leg);
         }
         let legs = slots.map(|l| l.expect("four exits fill four distinct slots"));
-        let trunk_body = Self::body(&trunk);
-        if trunk_body.inertial.mass_kg <= 0.0 {
+        if trunk.mass.mass <= 0.0 {
             return Err(self.err(format!("trunk link '{root}' has no mass")));
         }
+        let trunk_body = self.body(&trunk)?;
         Ok(RobotModel {
             name: self.robot_name.to_string(),
             source: self.file.to_string(),
@@ -341,7 +410,7 @@ impl<'a> Builder<'a> {
             let done = joints.len() == 3;
             match (done, m.exits.len()) {
                 (false, 1) => {
-                    bodies.push(Self::body(&m));
+                    bodies.push(self.body(&m)?);
                     joint = m.exits[0].0;
                     parent_pose = m.exits[0].1;
                 }
@@ -380,7 +449,7 @@ impl<'a> Builder<'a> {
                                 abad.name, child.name
                             ))
                         })?;
-                    bodies.push(Self::body(&m));
+                    bodies.push(self.body(&m)?);
                     let joints: [Joint; 3] = joints.try_into().expect("3 joints");
                     let bodies: [Body; 3] = bodies.try_into().expect("3 bodies");
                     return Ok(Leg {
