@@ -33,11 +33,12 @@ pub struct SimConfig {
     pub contact_frequency_hz: f64,
     /// Ground-contact damping ratio.
     pub contact_damping_ratio: f64,
-    /// Reflected rotor inertia per joint role (ab/ad, hip, knee) in kg·m², added to the
-    /// moved body about the joint axis: Cheetah-Software's rotor (63e-6 kg·m² about its
-    /// spin axis) times the gear ratio squared (6, 6, 9.33). Real actuators have it, and
-    /// without it the 0.064 kg shank is so light that explicit PD damping (Kd·dt/I ≈ 1.3)
-    /// makes an unloaded knee chatter at the step rate.
+    /// Reflected rotor inertia per joint role (ab/ad, hip, knee) in kg·m², N²·I_rotor:
+    /// Cheetah-Software's rotor (63e-6 kg·m² about its spin axis) times the gear ratio
+    /// squared (6, 6, 9.33). It acts in joint space, on the joint's relative acceleration
+    /// only (MuJoCo's joint `armature`), not on the link's inertia tensor. Real actuators
+    /// have it, and without it the 0.064 kg shank is so light that explicit PD damping
+    /// (Kd·dt/I ≈ 1.3) makes an unloaded knee chatter at the step rate.
     pub armature_kgm2: [f64; 3],
     /// Enforce the URDF joint limits in rapier (targets are clamped to them either way).
     pub joint_limits: bool,
@@ -47,6 +48,12 @@ pub struct SimConfig {
     pub friction: f64,
     /// Sensor history kept for latency (s); must cover the largest latency used.
     pub sensor_history_s: f64,
+    /// Gravity's magnitude (m/s², along world −z); 0 for a robot in free fall (tests of the
+    /// joint-space inertia).
+    pub gravity_m_s2: f64,
+    /// Hold the trunk fixed in the world (legged_gym's `fix_base_link`): the legs move in
+    /// the air, for looking at a gait or measuring a leg.
+    pub fix_base: bool,
     pub terrain: TerrainConfig,
 }
 
@@ -66,6 +73,8 @@ impl Default for SimConfig {
             leg_ground_collision: false,
             friction: 1.0,
             sensor_history_s: 0.04,
+            gravity_m_s2: crate::sim::GRAVITY_M_S2,
+            fix_base: false,
             terrain: TerrainConfig::default(),
         }
     }
@@ -183,6 +192,7 @@ impl SimConfig {
             check_range(file, &format!("sim.armature_kgm2[{k}]"), *a, 0.0, 1.0)?;
         }
         check_range(file, "sim.friction", self.friction, 0.0, 5.0)?;
+        check_range(file, "sim.gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
         check_range(
             file,
             "sim.sensor_history_s",

@@ -350,7 +350,10 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
     };
     let (mut act_a, mut act_b) = (vec![0.0; mode.act_dim()], vec![0.0; mode.act_dim()]);
     // Positions (joint angles, tilt, phases) must mirror closely at every step; velocities
-    // jump at touchdowns, where the contact solver's order shows, so most must.
+    // jump at touchdowns, where the contact solver's order shows (one Gauss–Seidel pass over
+    // contacts coupled through the whole multibody: the left foot is solved before the right
+    // in both worlds), so most must. A wrong sign or permutation in the maps puts most of the
+    // moving joints' velocities off, far above the bound.
     let names = obs::names(mode);
     let is_velocity = |i: usize| {
         ["lin_vel", "ang_vel", "qd_"]
@@ -358,7 +361,9 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
             .any(|p| names[i].starts_with(p))
     };
     let (mut worst_position, mut velocities, mut velocities_off) = (0.0f32, 0usize, 0usize);
-    for t in 0..40 {
+    let steps = 40;
+    let mut off_per_value = vec![0usize; names.len()];
+    for t in 0..steps {
         // An asymmetric open-loop action: frequencies and increments differ per leg.
         for (k, x) in act_a.iter_mut().enumerate() {
             *x = 0.6 * (0.21 * t as f32 + 0.9 * k as f32).sin();
@@ -379,6 +384,7 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
             if is_velocity(i) {
                 velocities += 1;
                 velocities_off += usize::from(d > 0.05);
+                off_per_value[i] += usize::from(d > 0.05);
             } else {
                 worst_position = worst_position.max(d);
             }
@@ -391,7 +397,18 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
         "largest position mismatch {worst_position}"
     );
     assert!(
-        velocities_off * 50 <= velocities,
+        velocities_off * 15 <= velocities,
         "{velocities_off} of {velocities} velocities off by more than 5 %"
+    );
+    // A wrong sign or slot for one value shows in most steps where it moves.
+    let (worst, count) = off_per_value
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, c)| **c)
+        .expect("values");
+    assert!(
+        count * 4 <= steps,
+        "{} is off by more than 5 % in {count} of {steps} steps",
+        names[worst]
     );
 }

@@ -108,7 +108,7 @@ impl Estimator {
             x,
             p: MatX::identity() * 100.0,
             c: measurement_matrix(),
-            gravity_world: Vector3::new(0.0, 0.0, -crate::sim::GRAVITY_M_S2 as f64),
+            gravity_world: Vector3::new(0.0, 0.0, -crate::sim::GRAVITY_M_S2),
         }
     }
 

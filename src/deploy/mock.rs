@@ -230,7 +230,7 @@ impl Driver for MockDriver {
             let before = self.history[k.saturating_sub(self.accel_window)];
             let dt = (s.t_s - before.t_s).max(1e-9) as f32;
             let a_world = (s.lin_vel_world - before.lin_vel_world) / dt;
-            let specific = s.rot.inverse() * (a_world + Vector::new(0.0, 0.0, GRAVITY_M_S2));
+            let specific = s.rot.inverse() * (a_world + Vector::new(0.0, 0.0, GRAVITY_M_S2 as f32));
             let (ab, gb) = (self.accel_bias, self.gyro_bias);
             let mut n3 = |a: f64| Vector::new(self.noise(a), self.noise(a), self.noise(a));
             let accel = specific + ab + n3(sn.accel_noise_m_s2);

@@ -2,6 +2,7 @@
 //! built from a URDF by [`urdf::load`]. Independent of the simulator, so deployment and
 //! kinematics can use it without rapier.
 
+pub mod dynamics;
 pub mod kinematics;
 pub mod urdf;
 

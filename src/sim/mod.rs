@@ -1,16 +1,19 @@
 //! One robot in one rapier3d world (SPEC.md §3).
 //!
 //! Choices (figures in README, "Simulator"):
-//! - **Impulse joints, not multibody.** 13 rigid bodies linked by 12 revolute impulse
-//!   joints. An earlier prototype here measured rapier's multibody at 215–235 µs per step
-//!   against 43–47 µs for impulse joints (both at 4 solver iterations), most of it rebuilding
-//!   the dense 18-DoF mass matrix.
-//! - **1 solver iteration** (`SimConfig::solver_iterations`): callgrind counts 158 k / 232 k /
-//!   380 k instructions per step at 1 / 2 / 4 iterations, and one iteration stands, trots,
+//! - **Multibody joints** (reduced coordinates, as MuJoCo, PhysX articulations and
+//!   Featherstone's algorithms): the trunk is the free root of one rapier multibody and the
+//!   12 revolute joints are its links, so the joint-space inertia M(q) is exact and the rotor
+//!   inertia is joint-space armature added to M's diagonal, not to any body. Impulse joints
+//!   (13 bodies held together by constraints) cost about a third as much per step but
+//!   cannot express armature: a rotor term on a body couples it to the parent's rotation,
+//!   and a velocity-motor row is solved before the joint's lock rows with the link's own
+//!   centre-of-mass inertia, which at one solver iteration made the knee's effective
+//!   armature 1.3× and the ab/ad's 2.5× too large (docs/simulator.md, "Rotor inertia").
+//! - **1 solver iteration** (`SimConfig::solver_iterations`): one iteration stands, trots,
 //!   lands a drop and takes a push at 2 kHz (tests/sim.rs).
-//! - **Reflected rotor inertia** (`SimConfig::armature_kgm2`) on each moved body, and stiff
-//!   ground contacts (`SimConfig::contact_frequency_hz`): both needed because the shank
-//!   weighs 0.064 kg (see their docs).
+//! - **Stiff ground contacts** (`SimConfig::contact_frequency_hz`), because the shank
+//!   weighs 0.064 kg (see its doc).
 //! - **Joint limits enforced** by rapier (+11 % instructions per step).
 //! - **Explicit PD torques** computed by us each physics step (the paper's actuator model,
 //!   with speed and torque limits rapier's motors do not have), applied as equal and
@@ -37,8 +40,8 @@ pub use rapier3d::prelude::{Rotation, Vector};
 pub use sensors::{SensorFrame, SensorHistory};
 pub use terrain::Terrain;
 
-/// World gravity (m/s²), z up.
-pub const GRAVITY_M_S2: f32 = 9.81;
+/// Standard gravity (m/s²), the default of `SimConfig::gravity_m_s2`; world z is up.
+pub const GRAVITY_M_S2: f64 = 9.81;
 /// Height of the lowest foot above the ground when a robot is placed at rest (m): just
 /// clear, so an episode starts without an impact.
 pub const RESET_CLEARANCE_M: f32 = 0.001;
@@ -46,6 +49,10 @@ pub const RESET_CLEARANCE_M: f32 = 0.001;
 /// is at most this far from touching (m). rapier also reports speculative contacts up to
 /// its prediction distance (2 cm), which are not touches.
 pub const CONTACT_DISTANCE_M: f32 = 0.001;
+
+/// Index of a revolute multibody joint's angle in its coordinates (the joint frame's x axis,
+/// after the three translations).
+const JOINT_COORD: usize = 3;
 
 const GROUP_GROUND: Group = Group::GROUP_1;
 const GROUP_ROBOT: Group = Group::GROUP_2;
@@ -91,6 +98,9 @@ impl RobotState {
 struct JointInfo {
     parent: RigidBodyHandle,
     child: RigidBodyHandle,
+    /// The joint in the robot's multibody, and the index of the link it moves.
+    handle: MultibodyJointHandle,
+    link_id: usize,
     /// Child frame relative to the parent frame at q = 0.
     origin: Pose,
     /// Rotation axis in the child frame (unit).
@@ -105,9 +115,6 @@ pub const NUM_BODIES: usize = 1 + NUM_JOINTS;
 struct NominalBody {
     handle: RigidBodyHandle,
     inertial: robot::Inertial,
-    /// Joint axis (body frame) and reflected rotor inertia about it.
-    axis: Vector,
-    armature_kgm2: f32,
 }
 
 /// One robot, its ground and its actuators in a rapier world. Serialisable as a snapshot
@@ -154,27 +161,18 @@ fn pose_of(o: &robot::Origin) -> Pose {
     Pose::from_parts(v3(o.xyz_m), r)
 }
 
-/// Mass properties of a link scaled by `mass_scale` and `inertia_scale`, plus
-/// `armature_kgm2` of (unscaled) inertia about the unit `axis` (body frame) for a body
-/// moved by a geared motor.
-fn mass_props(
-    b: &robot::Inertial,
-    axis: Vector,
-    armature_kgm2: f32,
-    mass_scale: f32,
-    inertia_scale: f32,
-) -> MassProperties {
+/// Mass properties of a link scaled by `mass_scale` and `inertia_scale`.
+fn mass_props(b: &robot::Inertial, mass_scale: f32, inertia_scale: f32) -> MassProperties {
     let i = &b.inertia;
     let m = Matrix::from_cols(
         Vector::new(i[0][0] as f32, i[1][0] as f32, i[2][0] as f32),
         Vector::new(i[0][1] as f32, i[1][1] as f32, i[2][1] as f32),
         Vector::new(i[0][2] as f32, i[1][2] as f32, i[2][2] as f32),
     );
-    let arm = Matrix::from_cols(axis * axis.x, axis * axis.y, axis * axis.z) * armature_kgm2;
     MassProperties::with_inertia_matrix(
         v3(b.com_m),
         b.mass_kg as f32 * mass_scale,
-        m * inertia_scale + arm,
+        m * inertia_scale,
     )
 }
 
@@ -199,7 +197,7 @@ impl Sim {
     /// Builds the robot standing in pose `q_ref` with its feet on `terrain` near the origin.
     pub fn new(model: &RobotModel, cfg: &SimConfig, terrain: Terrain) -> Sim {
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
+        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity_m_s2 as f32);
         world.integration_parameters.dt = cfg.dt_s as f32;
         world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
         let contact = SpringCoefficients::new(
@@ -224,23 +222,15 @@ impl Sim {
         );
 
         let mut nominal = Vec::with_capacity(NUM_BODIES);
-        let mut new_body = |world: &mut PhysicsWorld, b: &robot::Body, axis: Vector, arm: f64| {
+        let mut new_body = |world: &mut PhysicsWorld, b: &robot::Body| {
             let handle = world.bodies.insert(
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
-                    .additional_mass_properties(mass_props(
-                        &b.inertial,
-                        axis,
-                        arm as f32,
-                        1.0,
-                        1.0,
-                    )),
+                    .additional_mass_properties(mass_props(&b.inertial, 1.0, 1.0)),
             );
             nominal.push(NominalBody {
                 handle,
                 inertial: b.inertial,
-                axis,
-                armature_kgm2: arm as f32,
             });
             handle
         };
@@ -252,7 +242,10 @@ impl Sim {
                 .collision_groups(robot_groups)
         };
 
-        let trunk = new_body(&mut world, &model.trunk, Vector::X, 0.0);
+        let trunk = new_body(&mut world, &model.trunk);
+        if cfg.fix_base {
+            world.bodies[trunk].set_body_type(RigidBodyType::Fixed, true);
+        }
         let trunk_colliders = model
             .trunk
             .colliders
@@ -273,7 +266,7 @@ impl Sim {
             for k in 0..JOINTS_PER_LEG {
                 let (jm, bm) = (&leg.joints[k], &leg.bodies[k]);
                 let axis = v3(jm.axis).normalize();
-                let child = new_body(&mut world, bm, axis, cfg.armature_kgm2[k]);
+                let child = new_body(&mut world, bm);
                 let is_shank = k == JOINTS_PER_LEG - 1;
                 for c in &bm.colliders {
                     let is_foot = is_shank
@@ -305,13 +298,19 @@ impl Sim {
                         builder.limits(JointAxis::AngX, [jm.lower_rad as f32, jm.upper_rad as f32]);
                 }
                 let data = builder.build();
-                world.impulse_joints.insert(parent, child, data, true);
+                let handle = world
+                    .multibody_joints
+                    .insert(parent, child, data, true)
+                    .expect("the legs form a tree under the trunk");
+                let (_, link_id) = world.multibody_joints.get(handle).expect("just inserted");
                 let j = l * JOINTS_PER_LEG + k;
                 q_lower[j] = jm.lower_rad as f32;
                 q_upper[j] = jm.upper_rad as f32;
                 joints.push(JointInfo {
                     parent,
                     child,
+                    handle,
+                    link_id,
                     origin,
                     axis,
                 });
@@ -349,6 +348,9 @@ impl Sim {
             time_s: 0.0,
             dt_s: cfg.dt_s,
         };
+        sim.set_armature(&std::array::from_fn(|j| {
+            cfg.armature_kgm2[j % JOINTS_PER_LEG] as f32
+        }));
         let q = robot::q_ref().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q, 0.0);
         sim
@@ -381,6 +383,7 @@ impl Sim {
         for (j, p) in poses.iter().enumerate() {
             place(self.joints[j].child, *p);
         }
+        self.set_multibody_state(q);
         self.q_target = *q;
         self.tau = [0.0; NUM_JOINTS];
         self.abs_tau_sum = [0.0; NUM_JOINTS];
@@ -396,6 +399,44 @@ impl Sim {
         self.sensors.fill(frame);
     }
 
+    /// Sets the multibody's joint coordinates to `q` and all its generalised velocities to
+    /// zero, its root pose from the trunk body, and the links' bodies from both.
+    fn set_multibody_state(&mut self, q: &[f32; NUM_JOINTS]) {
+        let world = &mut self.world;
+        let (mb, _) = world
+            .multibody_joints
+            .get_mut_internal(self.joints[0].handle)
+            .expect("the robot's multibody");
+        // Reads the root pose (and settles the root's degrees of freedom) first.
+        mb.forward_kinematics(&world.bodies, true);
+        let mut disp = vec![0.0; mb.ndofs()];
+        for (ji, q) in self.joints.iter().zip(q) {
+            let link = mb.link(ji.link_id).expect("a joint's link");
+            disp[link.assembly_id()] = q - link.joint().coords()[JOINT_COORD];
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(&world.bodies, true);
+        mb.update_rigid_bodies(&mut world.bodies, true);
+    }
+
+    /// Sets each joint's armature (reflected rotor inertia, kg·m²) in the multibody, and
+    /// removes rapier's default joint damping (0.1 N·m·s/rad on every revolute joint): the
+    /// actuator's Kd is the only damping the paper's robot has.
+    fn set_armature(&mut self, armature_kgm2: &[f32; NUM_JOINTS]) {
+        let world = &mut self.world;
+        let (mb, _) = world
+            .multibody_joints
+            .get_mut_internal(self.joints[0].handle)
+            .expect("the robot's multibody");
+        mb.forward_kinematics(&world.bodies, true);
+        mb.damping_mut().fill(0.0);
+        for (ji, a) in self.joints.iter().zip(armature_kgm2) {
+            let id = mb.link(ji.link_id).expect("a joint's link").assembly_id();
+            mb.armature_mut()[id] = *a;
+        }
+    }
+
     /// The sensors' view of the current state.
     fn sensor_frame_now(&self) -> SensorFrame {
         let mut f = SensorFrame::default();
@@ -409,11 +450,47 @@ impl Sim {
     }
 
     fn fill_imu(&self, f: &mut SensorFrame) {
-        let b = &self.world.bodies[self.trunk];
-        let inv = b.rotation().inverse();
-        f.base_lin_vel_body = inv * b.linvel();
-        f.base_ang_vel_body = inv * b.angvel();
+        let (linvel, angvel) = self.trunk_twist();
+        let inv = self.world.bodies[self.trunk].rotation().inverse();
+        f.base_lin_vel_body = inv * linvel;
+        f.base_ang_vel_body = inv * angvel;
         f.gravity_body = inv * Vector::new(0.0, 0.0, -1.0);
+    }
+
+    /// The robot's multibody.
+    fn multibody(&self) -> &Multibody {
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get(self.joints[0].handle)
+            .expect("the robot's multibody");
+        mb
+    }
+
+    /// The trunk's centre-of-mass velocity and angular velocity (world frame), from the
+    /// multibody's generalised velocities: rapier writes the links' body velocities at the
+    /// start of the next step, so after a step they are one step old.
+    fn trunk_twist(&self) -> (Vector, Vector) {
+        let mb = self.multibody();
+        if mb.root().joint().ndofs() == 0 {
+            return (Vector::ZERO, Vector::ZERO);
+        }
+        let v = mb.generalized_velocity();
+        (Vector::new(v[0], v[1], v[2]), Vector::new(v[3], v[4], v[5]))
+    }
+
+    /// Velocity (world frame) of the point `p_world` fixed to leg `leg`'s shank: the trunk's
+    /// twist plus each joint's rate about its axis through its origin.
+    fn shank_point_velocity(&self, leg: usize, p_world: Vector) -> Vector {
+        let (v_com, w) = self.trunk_twist();
+        let com = self.world.bodies[self.trunk].center_of_mass();
+        let mut v = v_com + w.cross(p_world - com);
+        for j in leg * JOINTS_PER_LEG..(leg + 1) * JOINTS_PER_LEG {
+            let (_, qd, axis) = self.joint_q_qd(j);
+            let origin = self.world.bodies[self.joints[j].child].translation();
+            v += axis.cross(p_world - origin) * qd;
+        }
+        v
     }
 
     /// The simulator's complete state as bytes (bincode), terrain excepted.
@@ -441,13 +518,7 @@ impl Sim {
         inertia_scale: &[f32; NUM_BODIES],
     ) {
         for (k, n) in self.nominal.iter().enumerate() {
-            let mp = mass_props(
-                &n.inertial,
-                n.axis,
-                n.armature_kgm2,
-                mass_scale[k],
-                inertia_scale[k],
-            );
+            let mp = mass_props(&n.inertial, mass_scale[k], inertia_scale[k]);
             self.world.bodies[n.handle].set_additional_mass_properties(mp, true);
         }
     }
@@ -556,22 +627,20 @@ impl Sim {
         self.terrain = terrain;
     }
 
-    /// Joint angle and rate of joint `j` from the two bodies' poses and velocities.
+    /// Joint angle and rate of joint `j` (the multibody's generalised coordinate and
+    /// velocity), and its axis in the world frame.
     #[inline]
     fn joint_q_qd(&self, j: usize) -> (f32, f32, Vector) {
         let ji = &self.joints[j];
-        let (p, c) = (&self.world.bodies[ji.parent], &self.world.bodies[ji.child]);
-        // Child rotation relative to its q = 0 pose: a rotation about `axis` by q.
-        let rel = (*p.rotation() * ji.origin.rotation).inverse() * *c.rotation();
-        let s = Vector::new(rel.x, rel.y, rel.z).dot(ji.axis);
-        let mut q = 2.0 * s.atan2(rel.w);
-        if q > std::f32::consts::PI {
-            q -= std::f32::consts::TAU;
-        } else if q < -std::f32::consts::PI {
-            q += std::f32::consts::TAU;
-        }
-        let axis_world = *c.rotation() * ji.axis;
-        let qd = axis_world.dot(c.angvel() - p.angvel());
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get(ji.handle)
+            .expect("the robot's multibody");
+        let link = mb.link(ji.link_id).expect("a joint's link");
+        let q = link.joint().coords()[JOINT_COORD];
+        let qd = mb.generalized_velocity()[link.assembly_id()];
+        let axis_world = *self.world.bodies[ji.child].rotation() * ji.axis;
         (q, qd, axis_world)
     }
 
@@ -642,14 +711,15 @@ impl Sim {
         let rot = *b.rotation();
         let inv = rot.inverse();
         let pos = b.translation();
+        let (linvel, angvel) = self.trunk_twist();
         let mut s = RobotState {
             time_s: self.time_s,
             base_pos_world_m: pos,
             base_rot_world: rot,
-            base_lin_vel_world: b.linvel(),
-            base_lin_vel_body: inv * b.linvel(),
-            base_ang_vel_world: b.angvel(),
-            base_ang_vel_body: inv * b.angvel(),
+            base_lin_vel_world: linvel,
+            base_lin_vel_body: inv * linvel,
+            base_ang_vel_world: angvel,
+            base_ang_vel_body: inv * angvel,
             gravity_body: inv * Vector::new(0.0, 0.0, -1.0),
             base_height_m: pos.z - self.terrain.height_at(pos.x, pos.y),
             tau_nm: self.tau,
@@ -665,7 +735,7 @@ impl Sim {
             let shank = &self.world.bodies[self.joints[l * JOINTS_PER_LEG + 2].child];
             let p = shank.position().transform_point(center);
             s.foot_pos_world_m[l] = p;
-            s.foot_vel_world[l] = shank.velocity_at_point(p);
+            s.foot_vel_world[l] = self.shank_point_velocity(l, p);
             s.foot_height_m[l] = p.z - radius - self.terrain.height_at(p.x, p.y);
             s.foot_contact[l] = self.touching(h);
         }

@@ -1,0 +1,279 @@
+//! Rotor inertia acts in joint space: a joint's effective inertia about its axis is the
+//! link side's (from the URDF) plus the armature N²·I_rotor, and nothing else. Checked
+//! against values computed here by hand from the URDF's mass properties.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::robot::dynamics;
+use rhyloc::robot::{self, Inertial, JOINTS_PER_LEG, NUM_JOINTS, RobotModel};
+use rhyloc::sim::{MotorGains, Sim, Terrain};
+
+fn model() -> RobotModel {
+    robot::urdf::load(&rhyloc::default_urdf_path()).expect("bundled URDF loads")
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn tensor(i: &Inertial) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| i.inertia[r][c])
+}
+
+/// Inertia (kg·m²) of the bodies `(inertial, pose of its frame in the joint frame)` about
+/// the unit `axis` through the joint frame's origin: Steiner's parallel-axis theorem.
+fn about_axis(parts: &[(Inertial, UnitQuaternion<f64>, Vector3<f64>)], axis: Vector3<f64>) -> f64 {
+    parts
+        .iter()
+        .map(|(b, rot, origin)| {
+            let c = origin + rot * v3(b.com_m);
+            let i_c = rot.to_rotation_matrix().matrix()
+                * tensor(b)
+                * rot.to_rotation_matrix().matrix().transpose();
+            let perp = c - axis * c.dot(&axis);
+            axis.dot(&(i_c * axis)) + b.mass_kg * perp.norm_squared()
+        })
+        .sum()
+}
+
+/// A fixed-base robot without gravity or damping in which only joint `free` of leg 0 moves:
+/// every other joint is held by collapsing its limits onto q_ref.
+fn one_joint_sim(free: usize, cfg: &SimConfig) -> Sim {
+    let mut m = model();
+    let q_ref = robot::q_ref();
+    for (j, q) in q_ref.iter().enumerate() {
+        if j != free {
+            let joint = &mut m.legs[j / JOINTS_PER_LEG].joints[j % JOINTS_PER_LEG];
+            joint.lower_rad = q - 1e-6;
+            joint.upper_rad = q + 1e-6;
+        }
+    }
+    Sim::new(&m, cfg, Terrain::new(TerrainKind::Flat, &cfg.terrain, 0))
+}
+
+fn free_cfg() -> SimConfig {
+    SimConfig {
+        fix_base: true,
+        gravity_m_s2: 0.0,
+        kd: 0.0,
+        ..SimConfig::default()
+    }
+}
+
+/// Period (s) of joint `j`'s free oscillation about q_ref from an offset of `amp_rad`,
+/// from the mean spacing of its upward zero crossings over `cycles` cycles.
+fn period_s(sim: &mut Sim, j: usize, amp_rad: f32, cycles: usize) -> f64 {
+    let q_ref = robot::q_ref().map(|v| v as f32);
+    let mut q0 = q_ref;
+    q0[j] += amp_rad;
+    sim.reset(rapier3d::math::Vector::ZERO, 0.0, &q0, 0.5);
+    sim.set_q_target(&q_ref);
+    let mut crossings = Vec::new();
+    let mut prev = sim.state().q_rad[j] - q_ref[j];
+    while crossings.len() <= cycles {
+        sim.step();
+        let e = sim.state().q_rad[j] - q_ref[j];
+        if prev < 0.0 && e >= 0.0 {
+            // Linear interpolation of the crossing inside the step.
+            let frac = (-prev / (e - prev)) as f64;
+            crossings.push(sim.time_s() - sim.dt_s() * (1.0 - frac));
+        }
+        prev = e;
+        assert!(sim.time_s() < 10.0, "joint {j} does not oscillate");
+    }
+    (crossings[cycles] - crossings[0]) / cycles as f64
+}
+
+#[test]
+fn one_joint_swings_at_the_frequency_of_its_link_inertia_plus_armature() {
+    let m = model();
+    let cfg = free_cfg();
+    let leg = &m.legs[0];
+    let q_ref = robot::q_ref();
+    // Knee: the shank (with its foot) about the knee axis.
+    let knee_axis = v3(leg.joints[2].axis);
+    let i_knee = about_axis(
+        &[(
+            leg.bodies[2].inertial,
+            UnitQuaternion::identity(),
+            Vector3::zeros(),
+        )],
+        knee_axis,
+    );
+    // Hip with the knee held at q_ref: the thigh, and the shank placed by the knee joint.
+    let hip_axis = v3(leg.joints[1].axis);
+    let knee_rot = robot::urdf::rotation(&leg.joints[2].origin)
+        * UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(knee_axis), q_ref[2]);
+    let i_hip = about_axis(
+        &[
+            (
+                leg.bodies[1].inertial,
+                UnitQuaternion::identity(),
+                Vector3::zeros(),
+            ),
+            (
+                leg.bodies[2].inertial,
+                knee_rot,
+                v3(leg.joints[2].origin.xyz_m),
+            ),
+        ],
+        hip_axis,
+    );
+    for (j, i_link) in [(2, i_knee), (1, i_hip)] {
+        let arm = cfg.armature_kgm2[j % JOINTS_PER_LEG];
+        let expected = 2.0 * std::f64::consts::PI * ((i_link + arm) / cfg.kp).sqrt();
+        let mut sim = one_joint_sim(j, &cfg);
+        let measured = period_s(&mut sim, j, 0.02, 10);
+        println!(
+            "joint {j}: I_link {i_link:.6} + armature {arm:.6}: period {measured:.5} s, expected {expected:.5} s"
+        );
+        assert!(
+            (measured / expected - 1.0).abs() < 0.02,
+            "joint {j}: period {measured} s, expected {expected} s from I_link {i_link} + armature {arm}"
+        );
+    }
+}
+
+/// Joint accelerations (rad/s²) from rest at q_ref when joint `j` gets a torque step of
+/// `tau_nm` (no PD on it) and every other joint its PD on q_ref (`hold`) or nothing: the
+/// mean over the first `steps` physics steps, from the joint rates they reach.
+fn accel_response(
+    sim: &mut Sim,
+    j: usize,
+    tau_nm: f32,
+    hold: bool,
+    steps: usize,
+) -> [f64; NUM_JOINTS] {
+    let q_ref = robot::q_ref().map(|v| v as f32);
+    sim.reset(rapier3d::math::Vector::ZERO, 0.0, &q_ref, 0.5);
+    let cfg = SimConfig::default();
+    let cmd: [MotorGains; NUM_JOINTS] = std::array::from_fn(|k| MotorGains {
+        q_des: q_ref[k],
+        kp: if hold && k != j { cfg.kp as f32 } else { 0.0 },
+        kd: if hold && k != j { cfg.kd as f32 } else { 0.0 },
+        tau_ff: if k == j { tau_nm } else { 0.0 },
+        ..MotorGains::default()
+    });
+    sim.set_motor_commands(&cmd);
+    sim.step_n(steps);
+    let t = steps as f64 * sim.dt_s();
+    sim.state().qd_rad_s.map(|qd| qd as f64 / t)
+}
+
+fn q_ref() -> [f64; NUM_JOINTS] {
+    robot::q_ref()
+}
+
+#[test]
+fn a_knee_acceleration_loads_the_hip_by_the_links_coupling_only() {
+    // Fixed base, the hip and ab/ad held by their PD, a torque step on the knee: the hip's
+    // reaction is set by the links' coupling M_hk. Rotor inertia on the shank body (the old
+    // model) would add the knee's armature to M_hk and M_hh as well.
+    let cfg = free_cfg();
+    let m = model();
+    let arm = dynamics::armature_per_joint(&cfg.armature_kgm2);
+    let leg_block = |mm: &nalgebra::DMatrix<f64>| mm.view((0, 0), (3, 3)).into_owned();
+    let joint_space = leg_block(&dynamics::fixed_base_mass_matrix(&m, &q_ref(), &arm));
+    // The old model: A_knee about the knee axis on the shank, which the hip axis (parallel)
+    // also turns, so it enters M_hh, M_hk and M_kk.
+    let mut on_body = joint_space.clone();
+    let a_k = cfg.armature_kgm2[2];
+    let sign = v3(m.legs[0].joints[1].axis).dot(&v3(m.legs[0].joints[2].axis));
+    on_body[(1, 1)] += a_k;
+    on_body[(1, 2)] += sign * a_k;
+    on_body[(2, 1)] += sign * a_k;
+    let ratio = |mm: &nalgebra::DMatrix<f64>| {
+        let inv = mm.clone().try_inverse().unwrap();
+        inv[(1, 2)] / inv[(2, 2)]
+    };
+    let mut sim = Sim::new(&m, &cfg, Terrain::new(TerrainKind::Flat, &cfg.terrain, 0));
+    // One step: the PD on the held joints starts at zero (on target, at rest).
+    let acc = accel_response(&mut sim, 2, 0.5, true, 1);
+    let measured = acc[1] / acc[2];
+    let (expected, old) = (ratio(&joint_space), ratio(&on_body));
+    println!(
+        "hip/knee acceleration: measured {measured:.4}, joint space {expected:.4}, on the body {old:.4}"
+    );
+    assert!(
+        (measured / expected - 1.0).abs() < 0.03,
+        "hip/knee acceleration {measured}, joint-space model {expected} (armature on the body: {old})"
+    );
+    assert!(
+        (old - expected).abs() > 0.5 * expected.abs(),
+        "the test must tell the models apart"
+    );
+}
+
+#[test]
+fn the_whole_robots_joint_space_inertia_at_q_ref_matches_the_urdf_plus_armature() {
+    // Floating in free fall (no gravity, no contact), a small torque step on one joint at a
+    // time: q̈_j = [(M + A)⁻¹]_jj τ with M the URDF's floating-base inertia.
+    let cfg = SimConfig {
+        gravity_m_s2: 0.0,
+        ..SimConfig::default()
+    };
+    let m = model();
+    let arm = dynamics::armature_per_joint(&cfg.armature_kgm2);
+    let inv = dynamics::mass_matrix(&m, &q_ref(), &arm)
+        .try_inverse()
+        .unwrap();
+    let mut sim = Sim::new(&m, &cfg, Terrain::new(TerrainKind::Flat, &cfg.terrain, 0));
+    let tau = 0.2;
+    let mut worst: f64 = 0.0;
+    for j in 0..NUM_JOINTS {
+        let acc = accel_response(&mut sim, j, tau, false, 20);
+        let measured = tau as f64 / acc[j];
+        let expected = 1.0 / inv[(dynamics::BASE_DOFS + j, dynamics::BASE_DOFS + j)];
+        println!(
+            "joint {j}: effective inertia {measured:.6} kg m^2, from the URDF + armature {expected:.6}"
+        );
+        worst = worst.max((measured / expected - 1.0).abs());
+    }
+    assert!(worst < 0.03, "worst relative error {worst}");
+}
+
+/// Largest joint rate (rad/s) of a fixed-base robot holding q_ref under gravity, over the
+/// second half of 1 s.
+fn hanging_max_rate(cfg: &SimConfig) -> f32 {
+    let mut sim = Sim::new(
+        &model(),
+        cfg,
+        Terrain::new(TerrainKind::Flat, &cfg.terrain, 0),
+    );
+    let q_ref = robot::q_ref().map(|v| v as f32);
+    sim.reset(rapier3d::math::Vector::ZERO, 0.0, &q_ref, 0.3);
+    sim.set_q_target(&q_ref);
+    let steps = (1.0 / sim.dt_s()) as usize;
+    let mut worst: f32 = 0.0;
+    for k in 0..steps {
+        sim.step();
+        if k >= steps / 2 {
+            let s = sim.state();
+            worst = s.qd_rad_s.iter().fold(worst, |w, v| w.max(v.abs()));
+        }
+    }
+    worst
+}
+
+#[test]
+fn explicit_pd_at_2khz_holds_the_light_shank_still_with_its_rotor_inertia() {
+    // Kd·dt / I: 2 · 0.0005 / 0.000486 ≈ 2.1 for the bare shank (explicit damping diverges
+    // above 2); with the knee's armature it is 0.17.
+    let cfg = SimConfig {
+        fix_base: true,
+        ..SimConfig::default()
+    };
+    let with_rotor = hanging_max_rate(&cfg);
+    assert!(
+        with_rotor < 1e-3,
+        "joint rates {with_rotor} rad/s while holding"
+    );
+    let bare = hanging_max_rate(&SimConfig {
+        armature_kgm2: [0.0; 3],
+        ..cfg
+    });
+    assert!(
+        bare > 1.0,
+        "without rotor inertia the knee chatters: {bare} rad/s"
+    );
+}
