@@ -182,7 +182,7 @@ fn an_impossible_inertia_is_refused_with_the_link_and_the_inequality() {
 }
 
 #[test]
-fn a_moving_body_must_have_a_positive_definite_inertia_but_a_merged_point_mass_may_not() {
+fn a_moving_body_needs_a_positive_definite_inertia_a_merged_point_mass_does_not() {
     let shank =
         r#"<inertia ixx="0.000248" ixy="0" ixz="0" iyy="0.000248" iyz="0" izz="0.000006"/>"#;
     let point = BUNDLED.replacen(

@@ -399,39 +399,42 @@ impl Sim {
         self.sensors.fill(frame);
     }
 
-    /// Sets the multibody's joint coordinates to `q` and all its generalised velocities to
-    /// zero, its root pose from the trunk body, and the links' bodies from both.
-    fn set_multibody_state(&mut self, q: &[f32; NUM_JOINTS]) {
+    /// The robot's multibody with its root pose read from the trunk body (which also
+    /// settles the root's degrees of freedom), and the bodies.
+    fn multibody_synced(&mut self) -> (&mut Multibody, &mut RigidBodySet) {
         let world = &mut self.world;
         let (mb, _) = world
             .multibody_joints
             .get_mut_internal(self.joints[0].handle)
             .expect("the robot's multibody");
-        // Reads the root pose (and settles the root's degrees of freedom) first.
         mb.forward_kinematics(&world.bodies, true);
+        (mb, &mut world.bodies)
+    }
+
+    /// Sets the multibody's joint coordinates to `q` and all its generalised velocities to
+    /// zero, its root pose from the trunk body, and the links' bodies from both.
+    fn set_multibody_state(&mut self, q: &[f32; NUM_JOINTS]) {
+        let joints = self.joints;
+        let (mb, bodies) = self.multibody_synced();
         let mut disp = vec![0.0; mb.ndofs()];
-        for (ji, q) in self.joints.iter().zip(q) {
+        for (ji, q) in joints.iter().zip(q) {
             let link = mb.link(ji.link_id).expect("a joint's link");
             disp[link.assembly_id()] = q - link.joint().coords()[JOINT_COORD];
         }
         mb.apply_displacements(&disp);
         mb.generalized_velocity_mut().fill(0.0);
-        mb.forward_kinematics(&world.bodies, true);
-        mb.update_rigid_bodies(&mut world.bodies, true);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
     }
 
     /// Sets each joint's armature (reflected rotor inertia, kg·m²) in the multibody, and
     /// removes rapier's default joint damping (0.1 N·m·s/rad on every revolute joint): the
     /// actuator's Kd is the only damping the paper's robot has.
     fn set_armature(&mut self, armature_kgm2: &[f32; NUM_JOINTS]) {
-        let world = &mut self.world;
-        let (mb, _) = world
-            .multibody_joints
-            .get_mut_internal(self.joints[0].handle)
-            .expect("the robot's multibody");
-        mb.forward_kinematics(&world.bodies, true);
+        let joints = self.joints;
+        let (mb, _) = self.multibody_synced();
         mb.damping_mut().fill(0.0);
-        for (ji, a) in self.joints.iter().zip(armature_kgm2) {
+        for (ji, a) in joints.iter().zip(armature_kgm2) {
             let id = mb.link(ji.link_id).expect("a joint's link").assembly_id();
             mb.armature_mut()[id] = *a;
         }
