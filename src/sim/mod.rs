@@ -348,9 +348,9 @@ impl Sim {
             time_s: 0.0,
             dt_s: cfg.dt_s,
         };
-        sim.set_armature(&std::array::from_fn(|j| {
-            cfg.armature_kgm2[j % JOINTS_PER_LEG] as f32
-        }));
+        sim.set_armature(
+            &robot::dynamics::armature_per_joint(&cfg.armature_kgm2).map(|a| a as f32),
+        );
         let q = robot::q_ref().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q, 0.0);
         sim
@@ -483,15 +483,22 @@ impl Sim {
     }
 
     /// Velocity (world frame) of the point `p_world` fixed to leg `leg`'s shank: the trunk's
-    /// twist plus each joint's rate about its axis through its origin.
-    fn shank_point_velocity(&self, leg: usize, p_world: Vector) -> Vector {
-        let (v_com, w) = self.trunk_twist();
+    /// twist plus each joint's rate about its axis through its origin;
+    /// `trunk_twist` is [`Sim::trunk_twist`], `qd_rad_s` the joint rates.
+    fn shank_point_velocity(
+        &self,
+        leg: usize,
+        p_world: Vector,
+        (v_com, w): (Vector, Vector),
+        qd_rad_s: &[f32; NUM_JOINTS],
+    ) -> Vector {
         let com = self.world.bodies[self.trunk].center_of_mass();
         let mut v = v_com + w.cross(p_world - com);
-        for j in leg * JOINTS_PER_LEG..(leg + 1) * JOINTS_PER_LEG {
-            let (_, qd, axis) = self.joint_q_qd(j);
-            let origin = self.world.bodies[self.joints[j].child].translation();
-            v += axis.cross(p_world - origin) * qd;
+        let legs = leg * JOINTS_PER_LEG..(leg + 1) * JOINTS_PER_LEG;
+        for (ji, qd) in self.joints[legs.clone()].iter().zip(&qd_rad_s[legs]) {
+            let child = &self.world.bodies[ji.child];
+            let axis = *child.rotation() * ji.axis;
+            v += axis.cross(p_world - child.translation()) * qd;
         }
         v
     }
@@ -635,11 +642,7 @@ impl Sim {
     #[inline]
     fn joint_q_qd(&self, j: usize) -> (f32, f32, Vector) {
         let ji = &self.joints[j];
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(ji.handle)
-            .expect("the robot's multibody");
+        let mb = self.multibody();
         let link = mb.link(ji.link_id).expect("a joint's link");
         let q = link.joint().coords()[JOINT_COORD];
         let qd = mb.generalized_velocity()[link.assembly_id()];
@@ -738,7 +741,7 @@ impl Sim {
             let shank = &self.world.bodies[self.joints[l * JOINTS_PER_LEG + 2].child];
             let p = shank.position().transform_point(center);
             s.foot_pos_world_m[l] = p;
-            s.foot_vel_world[l] = self.shank_point_velocity(l, p);
+            s.foot_vel_world[l] = self.shank_point_velocity(l, p, (linvel, angvel), &s.qd_rad_s);
             s.foot_height_m[l] = p.z - radius - self.terrain.height_at(p.x, p.y);
             s.foot_contact[l] = self.touching(h);
         }
