@@ -24,12 +24,12 @@ pub struct SimConfig {
     /// Joint speed at which the motor's torque in the direction of motion reaches zero (rad/s).
     pub speed_limit_rad_s: f64,
     /// rapier solver iterations per physics step. 1 is measured to stand, trot and take
-    /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (see README).
+    /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (docs/performance.md).
     pub solver_iterations: usize,
     /// Ground-contact stiffness as rapier's spring natural frequency (Hz). rapier's
     /// contact spring is k = m_eff·(2πf)² with m_eff the colliding body's own mass, and a
     /// foot sits on a 0.064 kg shank: its default 60 Hz lets the feet sink ~1 cm under the
-    /// robot's weight and the robot rock on them. See README, "Simulator".
+    /// robot's weight and the robot rock on them. See docs/design.md, "Simulator".
     pub contact_frequency_hz: f64,
     /// Ground-contact damping ratio.
     pub contact_damping_ratio: f64,

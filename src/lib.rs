@@ -5,7 +5,7 @@
 //! config ─► robot (URDF) ─► sim (rapier3d) ─► env (rhythm, action, obs, reward) ─► ppo ─► checkpoint
 //! ```
 //!
-//! Module map (kept in sync with README.md):
+//! Module map (kept in sync with docs/code-map.md):
 //! - [`config`]: configuration structs, SPEC.md defaults, range checks
 //! - [`robot`]: the robot model and its URDF loader
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)

@@ -162,7 +162,7 @@ enum Command {
     /// criterion, and the stricter one with the gait (each command, trot score at 1 m/s), are
     /// met twice in a row (or the budget runs out).
     BenchWalk {
-        /// Task configuration (the default learns the trot as well: README, "Learning on
+        /// Task configuration (the default learns the trot as well: docs/notebook.md, "Learning on
         /// two cores")
         #[arg(long, default_value = "configs/walk_trot_mirror05.toml")]
         config: PathBuf,

@@ -99,7 +99,7 @@ fn bundled_configs_parse_with_the_paper_values() {
     );
     let quick = Config::load(&dir.join("quick.toml")).unwrap();
     assert!(quick.env.num_envs <= 64);
-    // Every bundled config loads (the README's commands name them all).
+    // Every bundled config loads (the documented commands name them all).
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();

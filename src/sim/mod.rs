@@ -1,6 +1,6 @@
 //! One robot in one rapier3d world (SPEC.md §3).
 //!
-//! Choices (figures in README, "Simulator"):
+//! Choices (figures in docs/simulator.md and docs/design.md, "Simulator"):
 //! - **Multibody joints** (reduced coordinates, as MuJoCo, PhysX articulations and
 //!   Featherstone's algorithms): the trunk is the free root of one rapier multibody and the
 //!   12 revolute joints are its links, so the joint-space inertia M(q) is exact and the rotor
