@@ -129,6 +129,33 @@ fn a_config_file_with_an_unknown_key_is_refused_with_file_key_and_line() {
 }
 
 #[test]
+fn simulator_keys_out_of_range_are_refused_with_file_key_and_range() {
+    for (text, key) in [
+        ("[sim]\ngravity_m_s2 = -9.81\n", "sim.gravity_m_s2"),
+        (
+            "[sim]\narmature_kgm2 = [0.002, -0.001, 0.005]\n",
+            "sim.armature_kgm2[1]",
+        ),
+    ] {
+        let path = std::env::temp_dir().join(format!("rhyloc-sim-{}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let e = Config::load(&path).unwrap_err().to_string();
+        std::fs::remove_file(&path).ok();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+        assert!(e.contains(key) && e.contains("out of range"), "{e}");
+    }
+    // fix_base is a boolean.
+    let path = std::env::temp_dir().join(format!("rhyloc-fix-{}.toml", std::process::id()));
+    std::fs::write(&path, "[sim]\nfix_base = 1\n").unwrap();
+    let e = Config::load(&path).unwrap_err().to_string();
+    std::fs::remove_file(&path).ok();
+    assert!(
+        e.contains("expected a boolean") && e.contains("(line 2)"),
+        "{e}"
+    );
+}
+
+#[test]
 fn observations_are_the_sensors_of_latency_ago() {
     let m = model();
     let mut cfg = calm(ActionMode::RhyInc, 1);
