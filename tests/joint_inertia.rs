@@ -277,3 +277,152 @@ fn explicit_pd_at_2khz_holds_the_light_shank_still_with_its_rotor_inertia() {
         "without rotor inertia the knee chatters: {bare} rad/s"
     );
 }
+
+/// Random tree of `n` dofs (each dof's parent is an earlier one or none) with a matrix
+/// M = Lᵀ·D·L of exactly the tree's sparsity pattern (entries only between a dof and its
+/// ancestors), as a joint-space inertia has.
+fn tree_spd(n: usize, rng: &mut rand_chacha::ChaCha8Rng) -> (Vec<usize>, nalgebra::DMatrix<f64>) {
+    use rand::Rng;
+    let parent: Vec<usize> = (0..n)
+        .map(|k| {
+            if k == 0 || rng.random_bool(0.15) {
+                usize::MAX
+            } else {
+                rng.random_range(0..k)
+            }
+        })
+        .collect();
+    let mut l = nalgebra::DMatrix::<f64>::identity(n, n);
+    for k in 0..n {
+        let mut i = parent[k];
+        while i != usize::MAX {
+            l[(k, i)] = rng.random_range(-1.0..1.0);
+            i = parent[i];
+        }
+    }
+    let d = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |_, _| {
+        rng.random_range(0.1..2.0)
+    }));
+    (parent, l.transpose() * d * l)
+}
+
+#[test]
+fn the_tree_factorisation_solves_like_a_dense_lu() {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for n in [1, 2, 6, 18, 40, 70] {
+        let (parent, m) = tree_spd(n, &mut rng);
+        let mut ldl = rapier3d::dynamics::TreeLdl::new();
+        assert!(
+            ldl.factorize(&parent, |r, c| m[(r, c)] as f32),
+            "n = {n}: M is SPD"
+        );
+        let b = nalgebra::DMatrix::<f64>::from_fn(n, 3, |r, c| ((r * 7 + c * 3) % 5) as f64 - 2.0);
+        let expected = m.clone().lu().solve(&b).expect("M is invertible");
+        let mut x = b.map(|v| v as f32);
+        ldl.solve_mut(&mut x);
+        let scale = expected.amax().max(1.0);
+        for (got, want) in x.iter().zip(expected.iter()) {
+            assert!(
+                (*got as f64 - want).abs() <= 2e-3 * scale,
+                "n = {n}: tree solve {got} against dense LU {want}"
+            );
+        }
+    }
+    // An indefinite matrix is reported, not silently factorised.
+    let parent = [usize::MAX, 0];
+    let indefinite = [[1.0f32, 2.0], [2.0, 1.0]];
+    let mut ldl = rapier3d::dynamics::TreeLdl::new();
+    assert!(!ldl.factorize(&parent, |r, c| indefinite[r][c]));
+}
+
+/// Largest linear and angular momentum (world frame, the latter about the world origin)
+/// of the floating robot over 1 s without gravity or ground contact, each relative to the
+/// largest momentum its joints alone carry, and the largest trunk rotation (rad), at physics
+/// step `dt_s`. The robot starts at rest, legs offset from q_ref, the PD pulling them back.
+/// The momentum is computed here from the URDF alone: the first six rows of the
+/// floating-base inertia (`robot::dynamics::mass_matrix`) times the generalised velocity are
+/// the linear momentum and the angular momentum about the trunk origin, in trunk axes.
+fn floating_momentum_drift(dt_s: f64) -> (f64, f64, f64) {
+    let m = model();
+    let cfg = SimConfig {
+        gravity_m_s2: 0.0,
+        dt_s,
+        ..SimConfig::default()
+    };
+    let arm = dynamics::armature_per_joint(&cfg.armature_kgm2);
+    let mut sim = Sim::new(&m, &cfg, Terrain::new(TerrainKind::Flat, &cfg.terrain, 0));
+    let q_ref = robot::q_ref().map(|v| v as f32);
+    // An asymmetric start: the legs swing towards q_ref at different rates and phases.
+    let offsets = [
+        0.2, 0.4, -0.5, -0.1, -0.3, 0.6, 0.15, 0.5, -0.4, 0.0, -0.45, 0.3,
+    ];
+    let mut q0 = q_ref;
+    for (q, o) in q0.iter_mut().zip(offsets) {
+        *q += o;
+    }
+    sim.reset(rapier3d::math::Vector::ZERO, 0.0, &q0, 1.0);
+    sim.set_q_target(&q_ref);
+
+    let (mut worst_p, mut worst_l, mut scale_p, mut scale_l) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut turned_rad = 0.0f64;
+    for _ in 0..(1.0 / dt_s).round() as usize {
+        sim.step();
+        let s = sim.state();
+        let q: [f64; NUM_JOINTS] = s.q_rad.map(|v| v as f64);
+        let mut u = nalgebra::DVector::<f64>::zeros(dynamics::NUM_DOFS);
+        for a in 0..3 {
+            u[a] = s.base_lin_vel_body[a] as f64;
+            u[3 + a] = s.base_ang_vel_body[a] as f64;
+        }
+        for j in 0..NUM_JOINTS {
+            u[6 + j] = s.qd_rad_s[j] as f64;
+        }
+        let mm = dynamics::mass_matrix(&m, &q, &arm);
+        let h = mm.rows(0, 6) * &u;
+        let h_joints = mm.view((0, 6), (6, NUM_JOINTS)) * u.rows(6, NUM_JOINTS);
+        let r = s.base_rot_world;
+        let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            r.w as f64, r.x as f64, r.y as f64, r.z as f64,
+        ));
+        let x = v3([
+            s.base_pos_world_m.x as f64,
+            s.base_pos_world_m.y as f64,
+            s.base_pos_world_m.z as f64,
+        ]);
+        let p_world = rot * h.fixed_rows::<3>(0).into_owned();
+        let l_world = rot * h.fixed_rows::<3>(3).into_owned() + x.cross(&p_world);
+        worst_p = worst_p.max(p_world.norm());
+        worst_l = worst_l.max(l_world.norm());
+        scale_p = scale_p.max(h_joints.fixed_rows::<3>(0).norm());
+        scale_l = scale_l.max(h_joints.fixed_rows::<3>(3).norm());
+        turned_rad = turned_rad.max(rot.angle());
+    }
+    assert!(
+        scale_l > 0.05 && turned_rad > 0.01,
+        "the legs must move the trunk: joint angular momentum {scale_l:.4}, trunk turned {turned_rad:.4} rad"
+    );
+    (worst_p / scale_p, worst_l / scale_l, turned_rad)
+}
+
+/// The PD torques between the links are internal: the floating robot's momentum, zero at
+/// rest, stays zero however its legs swing and its trunk turns in reaction, up to the
+/// integrator's error. The simulator is semi-implicit Euler with explicit Coriolis and
+/// gyroscopic forces (as MuJoCo's Euler integrator), first order: the drift must be small at
+/// 0.5 ms and halve with the step, which a wrong bias force (a drift that does not vanish
+/// with dt) would not do.
+#[test]
+fn internal_torques_leave_the_floating_robots_momentum_at_zero() {
+    let (p1, l1, _) = floating_momentum_drift(5e-4);
+    let (p2, l2, _) = floating_momentum_drift(2.5e-4);
+    assert!(
+        p1 <= 0.03 && l1 <= 0.03,
+        "momentum drift at 0.5 ms: linear {p1:.4}, angular {l1:.4}"
+    );
+    for (name, a, b) in [("linear", p1, p2), ("angular", l1, l2)] {
+        assert!(
+            (1.6..=2.5).contains(&(a / b)),
+            "{name} momentum drift {a:.5} at 0.5 ms and {b:.5} at 0.25 ms: not first order in dt"
+        );
+    }
+}
