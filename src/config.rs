@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::action::ActionMode;
 use crate::error::Error;
+use crate::nn::Activation;
 use crate::ppo::PpoConfig;
 
 /// Physics and actuators (SPEC.md §2–3).
@@ -728,12 +729,13 @@ impl Config {
                 ),
             });
         }
-        if p.activation != "elu" && p.activation != "tanh" {
+        if Activation::from_name(&p.activation).is_none() {
             return Err(Error::Config {
                 file: file.into(),
                 msg: format!(
-                    "ppo.activation = {:?}: allowed \"elu\", \"tanh\"",
-                    p.activation
+                    "ppo.activation = {:?}: allowed {}",
+                    p.activation,
+                    Activation::allowed_names()
                 ),
             });
         }

@@ -376,13 +376,20 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
     );
     assert_eq!(evals[0]["gait_passed"], false, "{v}");
     let trot = evals[0]["trot_score"].as_f64().unwrap();
-    assert!((0.0..=1.0).contains(&trot), "{v}");
     let curve = std::fs::read_to_string(dir.join("walk_curve.csv")).unwrap();
     assert_eq!(curve.lines().count(), 2);
     assert!(
         curve.starts_with("iteration,env_steps,wall_s,e_vx,e_vx_0.5,e_vx_1.0,e_vx_1.5,falls,trot_score_1.0,passed,gait_passed\n"),
         "{curve}"
     );
+    // The curve's row is the evaluation the JSON reports.
+    let row: Vec<&str> = curve.lines().nth(1).unwrap().split(',').collect();
+    let csv_trot: f64 = row[8].parse().unwrap();
+    assert!(
+        (csv_trot - trot).abs() < 1e-3,
+        "CSV {csv_trot} against JSON {trot}: {v}"
+    );
+    assert_eq!(row[10], "false", "{curve}");
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["bench-walk", "--minutes", "0"],
@@ -460,6 +467,28 @@ fn deploy_refuses_bad_input_in_one_line() {
     fails_with(&["deploy", "--policy", "x"], "--sim");
 }
 
+/// The verdict and leg the paper's rule gives a gait report's per-leg figures: a leg
+/// touching down at most `DUTY_HANGING` of the time hangs (Failure II); otherwise a leg in
+/// contact at least `DUTY_DRAGGING` of the time or never lifting `CLEARANCE_MIN_M` drags
+/// (Failure I); the first such leg is named.
+fn verdict_from_legs(gait: &serde_json::Value) -> (serde_json::Value, serde_json::Value) {
+    use rhyloc::eval::gait::{CLEARANCE_MIN_M, DUTY_DRAGGING, DUTY_HANGING};
+    let legs = gait["legs"].as_array().expect("per-leg figures");
+    assert_eq!(legs.len(), 4, "{gait}");
+    let duty = |l: &serde_json::Value| l["duty_factor"].as_f64().unwrap();
+    let clearance = |l: &serde_json::Value| l["swing_clearance_m"].as_f64().unwrap();
+    if let Some(l) = legs.iter().find(|l| duty(l) <= DUTY_HANGING) {
+        return ("failure_hanging".into(), l["leg"].clone());
+    }
+    if let Some(l) = legs
+        .iter()
+        .find(|l| duty(l) >= DUTY_DRAGGING || clearance(l) < CLEARANCE_MIN_M as f64)
+    {
+        return ("failure_dragging".into(), l["leg"].clone());
+    }
+    ("success".into(), serde_json::Value::Null)
+}
+
 #[test]
 fn eval_out_writes_every_figure_and_run_writes_learning_curves() {
     let dir = std::env::temp_dir().join(format!("rhyloc-figs-{}", std::process::id()));
@@ -474,11 +503,9 @@ fn eval_out_writes_every_figure_and_run_writes_learning_curves() {
         "--json",
     ]);
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    let verdict = v["gait"]["verdict"].as_str().unwrap();
-    assert!(
-        ["success", "failure_dragging", "failure_hanging"].contains(&verdict),
-        "{v}"
-    );
+    let (verdict, leg) = verdict_from_legs(&v["gait"]);
+    assert_eq!(v["gait"]["verdict"], verdict, "{v}");
+    assert_eq!(v["gait"]["leg"], leg, "{v}");
     for f in [
         "command_tracking.csv",
         "command_tracking.png",
@@ -571,11 +598,23 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     assert_eq!(modes[1]["unfinished"], 2);
     let finished = &v["rows"][0];
     assert_eq!(finished["iteration"], 1);
-    assert!(
-        ["success", "failure_dragging", "failure_hanging"]
-            .contains(&finished["verdict"].as_str().unwrap()),
-        "{finished}"
+    // The sweep table's verdict is the one `eval --out` gives the same checkpoint.
+    let job = dir.join("runs/pos_s0_w0/last.safetensors");
+    let figs = dir.join("figs");
+    let e = succeeds(&[
+        "eval",
+        "--checkpoint",
+        job.to_str().unwrap(),
+        "--out",
+        figs.to_str().unwrap(),
+        "--json",
+    ]);
+    let ev: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+    assert_eq!(
+        finished["verdict"], ev["gait"]["verdict"],
+        "{finished} / {ev}"
     );
+    assert_eq!(finished["leg"], ev["gait"]["leg"], "{finished} / {ev}");
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(

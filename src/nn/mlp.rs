@@ -43,11 +43,28 @@ impl Activation {
         }
     }
 
+    /// Every activation; its [`Activation::name`] is how configs and checkpoints spell it.
+    pub const ALL: [Activation; 2] = [Activation::Elu, Activation::Tanh];
+
     pub fn name(self) -> &'static str {
         match self {
             Activation::Elu => "elu",
             Activation::Tanh => "tanh",
         }
+    }
+
+    /// The activation called `name`, or `None` for a name that is not one of [`Activation::ALL`].
+    pub fn from_name(name: &str) -> Option<Activation> {
+        Self::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    /// The allowed names, quoted and comma-separated, for error messages.
+    pub fn allowed_names() -> String {
+        Self::ALL
+            .iter()
+            .map(|a| format!("{:?}", a.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 

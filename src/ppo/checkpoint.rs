@@ -240,10 +240,13 @@ impl Checkpoint {
         let state = h.train_state.clone();
         let mode = config.env.mode;
         let (od, ad) = (mode.obs_dim(), mode.act_dim());
-        let activation = match config.ppo.activation.as_str() {
-            "tanh" => Activation::Tanh,
-            _ => Activation::Elu,
-        };
+        let activation = Activation::from_name(&config.ppo.activation).ok_or_else(|| {
+            bad(format!(
+                "ppo.activation {:?}: allowed {}",
+                config.ppo.activation,
+                Activation::allowed_names()
+            ))
+        })?;
         let tensor = |name: &str, shape: &[usize], dtype: Dtype| -> Result<Vec<u8>, Error> {
             let t = st
                 .tensor(name)
@@ -296,6 +299,23 @@ impl Checkpoint {
         };
         let actor = mlp("actor", ad)?;
         let critic = mlp("critic", 1)?;
+        // The header's description of the networks must agree with the stored config.
+        let described = (h.mode.as_str(), h.activation.as_str(), h.obs_dim, h.act_dim);
+        let derived = (mode.name(), activation.name(), od, ad);
+        if described != derived {
+            return Err(bad(format!(
+                "header says mode {}, activation {}, obs_dim {}, act_dim {}, but its stored \
+                 config gives mode {}, activation {}, obs_dim {}, act_dim {}",
+                described.0,
+                described.1,
+                described.2,
+                described.3,
+                derived.0,
+                derived.1,
+                derived.2,
+                derived.3
+            )));
+        }
         let head = GaussianHead {
             log_std: f32s(tensor("log_std", &[ad], Dtype::F32)?),
         };

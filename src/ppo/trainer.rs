@@ -148,11 +148,8 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
     }
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.env.seed);
     rng.set_stream(TRAINER_STREAM);
-    let activation = if cfg.ppo.activation == "tanh" {
-        Activation::Tanh
-    } else {
-        Activation::Elu
-    };
+    let activation = Activation::from_name(&cfg.ppo.activation)
+        .expect("Config::validate refuses unknown ppo.activation names");
     let mode = cfg.env.mode;
     let mut ac = ActorCritic::new(
         mode.obs_dim(),
