@@ -26,6 +26,7 @@
 pub mod action;
 pub mod bench;
 pub mod bench_walk;
+pub mod bundled;
 pub mod config;
 pub mod deploy;
 pub mod env;

@@ -162,10 +162,10 @@ enum Command {
     /// criterion, and the stricter one with the gait (each command, trot score at 1 m/s), are
     /// met twice in a row (or the budget runs out).
     BenchWalk {
-        /// Task configuration (the default learns the trot as well: docs/notebook.md, "Learning on
-        /// two cores")
-        #[arg(long, default_value = "configs/walk_trot_mirror05.toml")]
-        config: PathBuf,
+        /// Task configuration [default: configs/walk_trot_mirror05.toml, bundled] (it learned
+        /// the trot as well on the simulator before the multibody: docs/notebook.md)
+        #[arg(long)]
+        config: Option<PathBuf>,
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Budget of training wall time (minutes)
@@ -187,9 +187,10 @@ enum Command {
         /// Run against the simulated robot (the only driver so far; required)
         #[arg(long, required = true)]
         sim: bool,
-        /// A checkpoint (assets/policies/rhy_inc.safetensors, or one from `rhyloc train`)
-        #[arg(long, default_value = "assets/policies/rhy_inc.safetensors")]
-        policy: PathBuf,
+        /// A checkpoint from `rhyloc train` [default: the shipped
+        /// assets/policies/rhy_inc.safetensors, bundled]
+        #[arg(long)]
+        policy: Option<PathBuf>,
         /// Constant command vx,vy,wz (m/s, m/s, rad/s)
         #[arg(
             long,
@@ -275,8 +276,12 @@ fn sim_config(solver_iterations: usize) -> Result<SimConfig, Error> {
     Ok(cfg)
 }
 
+/// The robot from `--urdf`, or the bundled one.
 fn load_robot(urdf: Option<PathBuf>) -> Result<robot::RobotModel, Error> {
-    robot::urdf::load(&urdf.unwrap_or_else(rhyloc::default_urdf_path))
+    match urdf {
+        Some(path) => robot::urdf::load(&path),
+        None => rhyloc::bundled::robot(),
+    }
 }
 
 fn print<T: serde::Serialize>(value: &T, json: bool) {
@@ -594,7 +599,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             json,
         } => {
             check_range("--minutes", minutes, 0.001, 600.0, " min")?;
-            let cfg = Config::load(&config)?;
+            let cfg = match &config {
+                Some(path) => Config::load(path)?,
+                None => rhyloc::bundled::walk_config()?,
+            };
             let model = load_robot(urdf)?;
             let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
             if json {

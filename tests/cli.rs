@@ -720,3 +720,35 @@ fn train_init_starts_a_new_run_from_a_checkpoints_networks() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The defaults are compiled into the binary: in an empty folder, away from the checkout,
+/// `deploy --sim` runs the shipped policy on the bundled robot and `sim` finds the robot.
+#[test]
+fn the_defaults_work_from_an_empty_folder() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .expect("runs rhyloc");
+        assert!(
+            out.status.success(),
+            "{args:?} in an empty folder: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    };
+    let out = run(&["deploy", "--sim", "--duration", "1", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["fell"], false, "{v}");
+    assert_eq!(v["duration_s"], 1.0, "{v}");
+    run(&["sim", "--gait", "stand", "--seconds", "0.5"]);
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "nothing written without --log or --out"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

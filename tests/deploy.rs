@@ -111,7 +111,7 @@ fn the_estimator_tracks_a_trot_with_contacts_and_drifts_without() {
 
 fn opts(policy: &std::path::Path, faults: &[&str], seconds: f64) -> DeployOptions {
     DeployOptions {
-        policy: policy.to_path_buf(),
+        policy: Some(policy.to_path_buf()),
         schedule: vec![TimedCommand {
             t_s: 0.0,
             command: [0.5, 0.0, 0.0],

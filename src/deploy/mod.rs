@@ -59,7 +59,8 @@ pub struct TimedCommand {
 
 #[derive(Clone, Debug)]
 pub struct DeployOptions {
-    pub policy: PathBuf,
+    /// A checkpoint file, or `None` for the shipped policy bundled into the binary.
+    pub policy: Option<PathBuf>,
     /// Piecewise-constant commands, sorted by time, the first at 0.
     pub schedule: Vec<TimedCommand>,
     pub duration_s: f64,
@@ -345,15 +346,20 @@ fn joint_name(j: usize) -> String {
 
 /// Runs the policy on the mock robot; returns the summary (the log, if asked, is written).
 pub fn run(opts: &DeployOptions, model: &RobotModel) -> Result<DeploySummary, Error> {
-    let ck = Checkpoint::load(&opts.policy)?;
+    let (ck, policy_name) = match &opts.policy {
+        Some(path) => (Checkpoint::load(path)?, path.display().to_string()),
+        None => (
+            crate::bundled::policy()?,
+            crate::bundled::POLICY_NAME.to_string(),
+        ),
+    };
     let cfg = ck.config.clone();
     let mode = cfg.env.mode;
     if !mode.has_rg() && !opts.no_rg_contacts {
         return Err(Error::invalid(
             "--policy",
             format!(
-                "{}: mode {} has no rhythm generator, so no RG contacts: add --no-rg-contacts",
-                opts.policy.display(),
+                "{policy_name}: mode {} has no rhythm generator, so no RG contacts: add --no-rg-contacts",
                 mode.name()
             ),
         ));
