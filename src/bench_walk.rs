@@ -1,5 +1,5 @@
 //! `rhyloc bench-walk`: trains RHY+INC from scratch on the walking task and reports the
-//! wall time at which the walking criterion is first met (issue 5).
+//! wall time at which the walking criterion is first met.
 //!
 //! Criterion, evaluated every `EVAL_EVERY_S` of training wall time with the deterministic
 //! policy: 8 episodes of 5 s on flat ground, v̂x cycling through 0.5, 1.0, 1.5 m/s,
@@ -31,7 +31,7 @@ pub const SCORED_LAST_S: f64 = 4.0;
 pub const THRESHOLD_MPS: f64 = 0.15;
 /// Evaluations in a row that must pass.
 pub const IN_A_ROW: usize = 2;
-/// Trot score the gait criterion asks for at 1 m/s (issue 5).
+/// Trot score the gait criterion asks for at 1 m/s.
 pub const TROT_MIN: f64 = 0.8;
 /// The command whose episodes give the trot score (m/s).
 pub const TROT_COMMAND_MPS: f32 = 1.0;

@@ -252,7 +252,7 @@ fn bad_deploy_input_is_refused_with_what_is_wrong() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The shipped policy on the virtual robot (issue 7): it walks at the commanded 1 m/s and
+/// The shipped policy on the virtual robot: it walks at the commanded 1 m/s and
 /// the estimator with RG contacts follows the true forward speed within 0.1 m/s, far closer
 /// than the one without contacts run on the same data.
 #[test]

@@ -125,7 +125,7 @@ fn stance_quality_measures_slide_in_contact_and_rg_agreement() {
     );
 }
 
-/// The shipped policy trots at 1 m/s (issue 5: trot_score ≥ 0.8) and follows the command.
+/// The shipped policy trots at 1 m/s (trot_score ≥ 0.8) and follows the command.
 #[test]
 fn the_shipped_policy_trots_at_1_mps() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));

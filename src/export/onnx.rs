@@ -1,4 +1,4 @@
-//! The trained actor as an ONNX graph (issue 8): raw observation in, the actor's mean out,
+//! The trained actor as an ONNX graph: raw observation in, the actor's mean out,
 //! with the observation normaliser inside the graph so a runtime needs nothing else.
 //!
 //! ```text
