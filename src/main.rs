@@ -99,14 +99,15 @@ enum Command {
         /// stride; or learning curves with --run)
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Ground: flat or hills
-        #[arg(long, default_value = "flat")]
+        /// Ground: flat or hills (the tracking evaluation; --out, --run and --sweep use
+        /// their own fixed episodes, so these four flags are refused with them)
+        #[arg(long, default_value = "flat", conflicts_with_all = ["out", "run", "sweep"])]
         terrain: TerrainKind,
         /// Push the robot as in training (every 3 s, 20–50 N, 0.2 s)
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["out", "run", "sweep"])]
         pushes: bool,
         /// Episode length (s)
-        #[arg(long, default_value_t = 10.0)]
+        #[arg(long, default_value_t = 10.0, conflicts_with_all = ["out", "run", "sweep"])]
         seconds: f64,
         /// Seed of the hills, the pushes and the start states; more seeds, more episodes to
         /// count falls over [default: 12345, the learning curves' seed]

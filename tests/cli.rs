@@ -350,6 +350,29 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         &["eval", "--checkpoint", "x", "--out", "d", "--seed", "1"],
         "'--out <OUT>' cannot be used with '--seed <SEED>'",
     );
+    // The figures, learning curves and sweep tables have fixed episodes: the tracking
+    // evaluation's flags are refused with them rather than ignored.
+    for (flag, value) in [
+        ("--terrain", Some("hills")),
+        ("--pushes", None),
+        ("--seconds", Some("5")),
+    ] {
+        for mode in [
+            ["--checkpoint", "x", "--out", "d"],
+            ["--run", "r", "--out", "d"],
+            ["--sweep", "s", "--out", "d"],
+        ] {
+            let mut args = vec!["eval"];
+            args.extend(mode);
+            args.push(flag);
+            args.extend(value);
+            fails_with(&args, "cannot be used with");
+            assert!(
+                String::from_utf8_lossy(&rhyloc(&args).stderr).contains(flag),
+                "{args:?}"
+            );
+        }
+    }
 }
 
 #[test]
