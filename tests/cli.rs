@@ -366,11 +366,7 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
             args.extend(mode);
             args.push(flag);
             args.extend(value);
-            fails_with(&args, "cannot be used with");
-            assert!(
-                String::from_utf8_lossy(&rhyloc(&args).stderr).contains(flag),
-                "{args:?}"
-            );
+            fails_with(&args, &format!("cannot be used with '{flag}"));
         }
     }
 }

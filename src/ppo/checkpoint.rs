@@ -240,13 +240,8 @@ impl Checkpoint {
         let state = h.train_state.clone();
         let mode = config.env.mode;
         let (od, ad) = (mode.obs_dim(), mode.act_dim());
-        let activation = Activation::from_name(&config.ppo.activation).ok_or_else(|| {
-            bad(format!(
-                "ppo.activation {:?}: allowed {}",
-                config.ppo.activation,
-                Activation::allowed_names()
-            ))
-        })?;
+        let activation = Activation::from_name(&config.ppo.activation)
+            .expect("Config::validate refuses unknown ppo.activation names");
         let tensor = |name: &str, shape: &[usize], dtype: Dtype| -> Result<Vec<u8>, Error> {
             let t = st
                 .tensor(name)
