@@ -1,9 +1,9 @@
 //! The policy's action and how it becomes joint targets: the four modes the paper compares
-//! (SPEC.md §4), joint-position increments (Eqs. 2–3), clamping to the joint limits.
+//! (docs/spec.md §4), joint-position increments (Eqs. 2–3), clamping to the joint limits.
 
 use serde::{Deserialize, Serialize};
 
-use crate::robot::{NUM_JOINTS, NUM_LEGS};
+use crate::robot::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, NUM_LEGS};
 
 /// Which action space and whether the rhythm generator is in the loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -62,7 +62,7 @@ impl ActionMode {
         ActionMode::ALL.into_iter().find(|m| m.name() == name)
     }
 
-    /// The paper's reward coefficients c1..c4 of this mode (SPEC.md §4).
+    /// The paper's reward coefficients c1..c4 of this mode (docs/spec.md §4).
     pub fn paper_c(self) -> [f64; 4] {
         match self {
             ActionMode::Pos => [0.6, 1.2, 1.2, 7.5],
@@ -86,6 +86,22 @@ impl ActionMode {
         if self.has_rg() { 0..NUM_LEGS } else { 0..0 }
     }
 
+    /// Names of the action entries, in order: RG frequency outputs (if any), then joint
+    /// outputs (for ONNX metadata and logs).
+    pub fn action_names(self) -> Vec<String> {
+        let rg = LEG_NAMES[..self.rg_outputs().len()]
+            .iter()
+            .map(|l| format!("rg_freq_{l}"));
+        let joints = (0..NUM_JOINTS).map(|j| {
+            format!(
+                "joint_{}_{}",
+                LEG_NAMES[j / JOINTS_PER_LEG],
+                JOINT_ROLES[j % JOINTS_PER_LEG]
+            )
+        });
+        rg.chain(joints).collect()
+    }
+
     /// Splits an action into (RG outputs, joint outputs); RG outputs are zero without RG.
     pub fn split(self, action: &[f32]) -> ([f32; NUM_LEGS], [f32; NUM_JOINTS]) {
         assert_eq!(
@@ -104,7 +120,8 @@ impl ActionMode {
 }
 
 /// The joint-command layer: mode, scales and limits.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct JointCommand {
     pub mode: ActionMode,
     /// s in q̂ = q_ref + s·clip(o) (rad).

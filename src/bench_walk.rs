@@ -111,8 +111,7 @@ impl Measured {
 
 /// Evaluates the criterion for a policy.
 pub fn criterion(
-    ac: &crate::ppo::ActorCritic,
-    cfg: &Config,
+    policy: &crate::policy::Policy,
     model: &RobotModel,
     pool: &rayon::ThreadPool,
 ) -> Measured {
@@ -126,7 +125,7 @@ pub fn criterion(
     let commands: Vec<[f32; 3]> = (0..EPISODES)
         .map(|i| [COMMANDS_MPS[i % COMMANDS_MPS.len()], 0.0, 0.0])
         .collect();
-    let r = run_episodes(ac, cfg, model, &setup, &commands, pool);
+    let r = run_episodes(policy, model, &setup, &commands, pool);
     // Per command (episode i ran COMMANDS_MPS[i % 3]): mean e_vx and mean trot score.
     let mut per = [0.0f64; 3];
     let mut trot = [0.0f64; 3];
@@ -162,7 +161,7 @@ pub fn run(
     out: PathBuf,
     model: &RobotModel,
 ) -> Result<WalkReport, Error> {
-    crate::error::create_out_dir(&out)?;
+    crate::files::create_out_dir(&out)?;
     let curve = out.join("walk_curve.csv");
     let mut f = std::fs::File::create(&curve).map_err(|e| Error::Io {
         path: curve.display().to_string(),
@@ -188,12 +187,12 @@ pub fn run(
         Start::Fresh(Box::new(cfg)),
         &opts,
         model,
-        |ac, cfg, st, pool| {
+        |policy, st, pool| {
             if st.wall_s < next_eval && st.wall_s < budget_s {
                 return false;
             }
             next_eval += EVAL_EVERY_S;
-            let m = criterion(ac, cfg, model, pool);
+            let m = criterion(policy, model, pool);
             let (passed, gait_passed) = (m.passed(), m.gait_passed());
             walk.push(passed, (st.wall_s, st.env_steps));
             gait.push(gait_passed, (st.wall_s, st.env_steps));

@@ -1,4 +1,4 @@
-//! Configuration values with their SPEC.md defaults and allowed ranges.
+//! Configuration values with their docs/spec.md defaults and allowed ranges.
 //!
 //! Every struct refuses unknown keys (`deny_unknown_fields`) and has a `validate` that
 //! names the key, the allowed range and the file in its message.
@@ -8,13 +8,82 @@ use serde::{Deserialize, Serialize};
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::nn::Activation;
-use crate::ppo::PpoConfig;
+use crate::reward::{NUM_TERMS, TERM_NAMES, TERMS};
 
-/// Physics and actuators (SPEC.md §2–3).
+/// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Training iterations of a run (Table II: 3000).
+    pub iterations: usize,
+    /// Write a checkpoint and measure tracking errors every this many iterations.
+    pub checkpoint_every: usize,
+    /// Policy steps per environment per iteration (the paper: 32).
+    pub num_steps: usize,
+    pub learning_epochs: usize,
+    pub num_minibatches: usize,
+    pub clip: f64,
+    pub entropy_coef: f64,
+    pub value_coef: f64,
+    pub learning_rate: f64,
+    /// Adapt the learning rate to this KL per minibatch (0 = fixed rate).
+    pub desired_kl: f64,
+    pub max_grad_norm: f64,
+    pub gamma: f64,
+    pub lambda: f64,
+    /// Rewards are multiplied by this before PPO sees them (returns of the paper's reward
+    /// reach several hundred; legged_gym scales by the policy period). Metrics stay unscaled.
+    pub reward_scale: f64,
+    pub hidden: Vec<usize>,
+    /// "elu" or "tanh".
+    pub activation: String,
+    pub init_std: f64,
+    /// Initial std of the 4 RG-frequency outputs when it should differ from `init_std`
+    /// (RG modes only): σ = 1 on o is ±2 Hz of frequency noise at f_max 4 Hz, which
+    /// scrambles the legs' relative phases in every rollout.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_std_rg: Option<f64>,
+    /// Weight of the mirror loss mean((μ(M_o s) − M_a μ(s))²), gradient through μ(M_o s)
+    /// only (rsl_rl's symmetry loss; [`crate::env::mirror`]). 0 = off (the paper's PPO).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub mirror_loss_coef: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        PpoConfig {
+            iterations: 3000,
+            checkpoint_every: 50,
+            num_steps: 32,
+            learning_epochs: 5,
+            num_minibatches: 4,
+            clip: 0.2,
+            entropy_coef: 0.0025,
+            value_coef: 1.0,
+            learning_rate: 3.5e-4,
+            desired_kl: 0.015,
+            max_grad_norm: 1.0,
+            gamma: 0.992,
+            lambda: 0.95,
+            reward_scale: 1.0,
+            hidden: vec![256, 256],
+            activation: "elu".into(),
+            init_std: 1.0,
+            init_std_rg: None,
+            mirror_loss_coef: 0.0,
+        }
+    }
+}
+
+/// Physics and actuators (docs/spec.md §2–3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Physics time step (s). SPEC: 2000 Hz.
+    /// Physics time step (s). docs/spec.md §3: 2000 Hz.
     pub dt_s: f64,
     /// PD stiffness (N·m/rad).
     pub kp: f64,
@@ -100,7 +169,7 @@ impl std::str::FromStr for TerrainKind {
     }
 }
 
-/// The hills heightfield (SPEC.md §3). Height at (x, y) in metres:
+/// The hills heightfield (docs/spec.md §3). Height at (x, y) in metres:
 ///
 /// h(x, y) = amplitude_m · Σ_{o<octaves} roughness^o · perlin(f_o·x, f_o·y) / Σ_{o<octaves} roughness^o,
 /// with f_o = frequency_per_m · lacunarity^o,
@@ -242,7 +311,7 @@ pub struct Config {
     pub sim: SimConfig,
 }
 
-/// The MDP around the simulator (SPEC.md §4).
+/// The MDP around the simulator (docs/spec.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
@@ -311,7 +380,7 @@ impl Default for CommandConfig {
     }
 }
 
-/// External pushes (SPEC.md §3): every `interval_s`, a lateral force of U(force_n) with a
+/// External pushes (docs/spec.md §3): every `interval_s`, a lateral force of U(force_n) with a
 /// random sign for `duration_s` on the trunk.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -363,7 +432,7 @@ impl Default for RandomizationConfig {
     }
 }
 
-/// Uniform observation noise ±value (Table I as SPEC.md §4 gives it).
+/// Uniform observation noise ±value (Table I as docs/spec.md §4 gives it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseConfig {
@@ -397,7 +466,7 @@ impl Default for NoiseConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
-    /// c1..c4 (SPEC.md §4: pos 0.6, 1.2, 1.2, 7.5; inc 0.7, 1, 1, 1; rhy_pos 0.8, 1.2, 1.2,
+    /// c1..c4 (docs/spec.md §4: pos 0.6, 1.2, 1.2, 7.5; inc 0.7, 1, 1, 1; rhy_pos 0.8, 1.2, 1.2,
     /// 7.5; rhy_inc 1, 1, 1, 1).
     pub c: [f64; 4],
     /// Lower clamp of |v̂x|, |v̂y|, |ω̂z| in c_x, c_y, c_w.
@@ -418,107 +487,60 @@ impl Default for RewardConfig {
     }
 }
 
-/// One weight per term, in the paper's order (signs included).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RewardWeights {
-    pub forward_velocity: f64,
-    pub lateral_velocity: f64,
-    pub angular_velocity: f64,
-    pub balance: f64,
-    pub twist: f64,
-    pub foot_slip: f64,
-    pub foot_stance: f64,
-    pub foot_clear: f64,
-    pub foot_z_velocity: f64,
-    pub joint_constraints: f64,
-    pub joint_torque: f64,
-    pub joint_velocity: f64,
-    pub action_smooth: f64,
-    pub rg_frequency: f64,
-    pub rg_phase: f64,
-}
+/// One weight per reward term, in the paper's order (signs included), keyed in TOML by the
+/// term's name ([`crate::reward::TERMS`] declares names and defaults); unknown keys are
+/// refused, missing ones take the paper's weight.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RewardWeights(pub [f64; NUM_TERMS]);
 
 impl Default for RewardWeights {
     fn default() -> Self {
-        RewardWeights {
-            forward_velocity: 2.0,
-            lateral_velocity: 2.0,
-            angular_velocity: 1.5,
-            balance: 1.3,
-            twist: -0.6,
-            foot_slip: -0.07,
-            foot_stance: 1.0,
-            foot_clear: 0.7,
-            foot_z_velocity: -0.03,
-            joint_constraints: -0.8,
-            joint_torque: -0.0012,
-            joint_velocity: -0.0008,
-            action_smooth: -0.016,
-            rg_frequency: -0.03,
-            rg_phase: 1.0,
-        }
+        RewardWeights(TERMS.map(|t| t.default_weight))
     }
 }
 
 impl RewardWeights {
-    /// Weights from an array in term order (the inverse of [`RewardWeights::as_array`]).
-    pub fn from_array(w: [f64; 15]) -> Self {
-        let [
-            forward_velocity,
-            lateral_velocity,
-            angular_velocity,
-            balance,
-            twist,
-            foot_slip,
-            foot_stance,
-            foot_clear,
-            foot_z_velocity,
-            joint_constraints,
-            joint_torque,
-            joint_velocity,
-            action_smooth,
-            rg_frequency,
-            rg_phase,
-        ] = w;
-        RewardWeights {
-            forward_velocity,
-            lateral_velocity,
-            angular_velocity,
-            balance,
-            twist,
-            foot_slip,
-            foot_stance,
-            foot_clear,
-            foot_z_velocity,
-            joint_constraints,
-            joint_torque,
-            joint_velocity,
-            action_smooth,
-            rg_frequency,
-            rg_phase,
-        }
+    /// The weight of the term called `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        TERM_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.0[i])
     }
 
-    /// The weights as an array in term order.
-    pub fn as_array(&self) -> [f64; 15] {
-        [
-            self.forward_velocity,
-            self.lateral_velocity,
-            self.angular_velocity,
-            self.balance,
-            self.twist,
-            self.foot_slip,
-            self.foot_stance,
-            self.foot_clear,
-            self.foot_z_velocity,
-            self.joint_constraints,
-            self.joint_torque,
-            self.joint_velocity,
-            self.action_smooth,
-            self.rg_frequency,
-            self.rg_phase,
-        ]
+    /// Sets the weight of the term called `name`; false if there is no such term.
+    pub fn set(&mut self, name: &str, w: f64) -> bool {
+        match TERM_NAMES.iter().position(|n| *n == name) {
+            Some(i) => {
+                self.0[i] = w;
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+impl Serialize for RewardWeights {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(NUM_TERMS))?;
+        for (name, w) in TERM_NAMES.iter().zip(&self.0) {
+            m.serialize_entry(name, w)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for RewardWeights {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let given = std::collections::BTreeMap::<String, f64>::deserialize(d)?;
+        let mut w = RewardWeights::default();
+        for (name, v) in given {
+            if !w.set(&name, v) {
+                return Err(serde::de::Error::unknown_field(&name, &TERM_NAMES));
+            }
+        }
+        Ok(w)
     }
 }
 
@@ -556,7 +578,7 @@ impl Config {
     /// values are refused with the file, the line or key, and the allowed range.
     pub fn load(path: &std::path::Path) -> Result<Config, Error> {
         let file = path.display().to_string();
-        let text = crate::error::read_text(path, "cannot read config")?;
+        let text = crate::files::read_text(path, "cannot read config")?;
         Config::parse(&text, &file)
     }
 
@@ -670,7 +692,7 @@ impl Config {
             0.0,
             0.5,
         )?;
-        for (k, w) in rw.weights.as_array().iter().enumerate() {
+        for (k, w) in rw.weights.0.iter().enumerate() {
             check_range(
                 file,
                 &format!("reward.weights (term {})", k + 1),

@@ -29,30 +29,3 @@ impl Error {
         }
     }
 }
-
-/// Reads a whole file; a failure names the file and `what` it was for.
-pub fn read_bytes(path: &std::path::Path, what: &str) -> Result<Vec<u8>, Error> {
-    std::fs::read(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        what: what.into(),
-        source: e,
-    })
-}
-
-/// Creates an output folder (and its parents); a failure names it.
-pub fn create_out_dir(path: &std::path::Path) -> Result<(), Error> {
-    std::fs::create_dir_all(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        what: "cannot create the output folder".into(),
-        source: e,
-    })
-}
-
-/// [`read_bytes`] for text.
-pub fn read_text(path: &std::path::Path, what: &str) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        what: what.into(),
-        source: e,
-    })
-}

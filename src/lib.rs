@@ -6,7 +6,7 @@
 //! ```
 //!
 //! Module map (kept in sync with docs/code-map.md):
-//! - [`config`]: configuration structs, SPEC.md defaults, range checks
+//! - [`config`]: configuration structs, docs/spec.md defaults, range checks
 //! - [`robot`]: the robot model and its URDF loader
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
 //!   and parallel stepping of many worlds
@@ -33,8 +33,11 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod export;
+pub mod files;
 pub mod nn;
+pub mod policy;
 pub mod ppo;
+pub mod reward;
 pub mod rhythm;
 pub mod robot;
 pub mod scenario;

@@ -230,6 +230,10 @@ enum Command {
         /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
         #[arg(long)]
         fault: Vec<String>,
+        /// Where the policy's velocity and orientation come from: the Kalman filter, or
+        /// the simulator's truth (a perfect estimator, to tell estimator error from policy error)
+        #[arg(long, value_enum, default_value = "kalman")]
+        estimator: rhyloc::deploy::StateSource,
         /// Seed (latency, noise, biases, initial RG phases, terrain)
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -241,14 +245,18 @@ enum Command {
         json: bool,
     },
     /// Export a trained policy's actor (normaliser included) as an ONNX graph, with parity
-    /// vectors in OUT.onnx.json.
+    /// vectors in OUT.onnx.json and the runtime contract in its metadata; or write the
+    /// policy of a checkpoint as a policy file.
     Export {
-        /// A checkpoint written by `rhyloc train` (or assets/policies/*.safetensors)
+        /// A policy file or a checkpoint written by `rhyloc train`
         #[arg(long)]
         policy: PathBuf,
         /// Where to write the ONNX model
+        #[arg(long, required_unless_present = "policy_file")]
+        onnx: Option<PathBuf>,
+        /// Where to write the policy as a policy file (normaliser, actor, runtime contract)
         #[arg(long)]
-        onnx: PathBuf,
+        policy_file: Option<PathBuf>,
         /// Print one JSON object
         #[arg(long)]
         json: bool,
@@ -281,7 +289,7 @@ fn sim_config(solver_iterations: usize) -> Result<SimConfig, Error> {
 fn load_robot(urdf: Option<PathBuf>) -> Result<robot::RobotModel, Error> {
     match urdf {
         Some(path) => robot::urdf::load(&path),
-        None => rhyloc::bundled::robot(),
+        None => rhyloc::robot::bundled(),
     }
 }
 
@@ -420,14 +428,19 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let checkpoint =
                 checkpoint.expect("clap requires --checkpoint without --run or --sweep");
-            let ck = rhyloc::ppo::checkpoint::Checkpoint::load(&checkpoint)?;
+            let policy = rhyloc::policy::Policy::load(&checkpoint)?;
             let model = load_robot(urdf)?;
+            if let Some(why) = policy.spec.mismatch(&model) {
+                return Err(Error::invalid(
+                    "--checkpoint",
+                    format!("{}: {why}", checkpoint.display()),
+                ));
+            }
             if let Some(out) = out {
                 let pool = rhyloc::sim::parallel::pinned_pool(0);
-                let f =
-                    rhyloc::eval::figures::policy_figures(&ck.ac, &ck.config, &model, &out, &pool)?;
+                let f = rhyloc::eval::figures::policy_figures(&policy, &model, &out, &pool)?;
                 let json_path = out.join("figures.json");
-                rhyloc::ppo::checkpoint::write_atomic(
+                rhyloc::files::write_atomic(
                     &json_path,
                     serde_json::to_string_pretty(&f)
                         .expect("serialisable")
@@ -473,10 +486,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 pushes,
                 episode_s: seconds,
                 score_from_s: 1.0,
-                seed: seed.unwrap_or(rhyloc::ppo::tracking::SEED),
+                seed: seed.unwrap_or(rhyloc::eval::tracking::SEED),
             };
             let pool = rhyloc::sim::parallel::pinned_pool(0);
-            let report = rhyloc::eval::evaluate(&ck.ac, &ck.config, &model, &setup, &pool);
+            let report = rhyloc::eval::evaluate(&policy, &model, &setup, &pool);
             if json {
                 println!(
                     "{}",
@@ -651,6 +664,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             friction,
             drag,
             fault,
+            estimator,
             seed,
             urdf,
             json,
@@ -664,37 +678,47 @@ fn run(cli: Cli) -> Result<(), Error> {
                     command: deploy::parse_command(&command)?,
                 }],
             };
+            let drag = drag.as_deref().map(deploy::parse_drag).transpose()?;
             let opts = deploy::DeployOptions {
                 policy,
-                schedule,
-                duration_s: duration,
-                log,
-                no_rg_contacts,
-                compare_estimators,
-                realtime,
-                terrain,
-                friction,
-                drag: drag.as_deref().map(deploy::parse_drag).transpose()?,
-                faults: fault
-                    .iter()
-                    .map(|f| deploy::parse_fault(f))
-                    .collect::<Result<_, _>>()?,
+                run: deploy::LoopOptions {
+                    schedule,
+                    duration_s: duration,
+                    log,
+                    no_rg_contacts,
+                    compare_estimators,
+                    realtime,
+                    state_source: estimator,
+                    marked_window_s: drag.map(|d| [d.from_s, d.to_s]),
+                },
+                world: deploy::mock::MockWorld {
+                    terrain,
+                    friction,
+                    drag,
+                    faults: fault
+                        .iter()
+                        .map(|f| deploy::parse_fault(f))
+                        .collect::<Result<_, _>>()?,
+                    sensors: deploy::mock::MockSensors::default(),
+                    seed,
+                },
                 seed,
             };
             let model = load_robot(urdf)?;
-            let r = deploy::run(&opts, &model)?;
+            let r = deploy::run_sim(&opts, &model)?;
             if json {
                 println!(
                     "{}",
                     serde_json::to_string(&r).expect("serialisable report")
                 );
             } else {
+                let num = |v: Option<f64>| v.unwrap_or(f64::NAN);
                 println!(
                     "{:.1} s: distance {:.2} m, mean speed {:.2} m/s, estimator error (vx) {:.3} m/s{}, safe-mode events {}{}, fell {}",
                     r.duration_s,
-                    r.distance_m,
-                    r.mean_speed_mps,
-                    r.est_err_vx_mps,
+                    num(r.distance_m),
+                    num(r.mean_speed_mps),
+                    num(r.est_err_vx_mps),
                     r.est_err_vx_no_rg_mps
                         .map(|e| format!(" (without RG contacts {e:.3})"))
                         .unwrap_or_default(),
@@ -703,14 +727,32 @@ fn run(cli: Cli) -> Result<(), Error> {
                         .first()
                         .map(|e| format!(" (at {:.2} s: {})", e.t_s, e.reason))
                         .unwrap_or_default(),
-                    r.fell
+                    r.fell.map_or("unknown".to_string(), |f| f.to_string())
                 );
                 if let Some(p) = &r.log {
                     println!("log: {}", p.display());
                 }
             }
         }
-        Command::Export { policy, onnx, json } => {
+        Command::Export {
+            policy,
+            onnx,
+            policy_file,
+            json,
+        } => {
+            let policy = rhyloc::policy::Policy::load(&policy)?;
+            if let Some(path) = &policy_file {
+                policy.save(path)?;
+                if !json {
+                    println!("wrote policy file {}", path.display());
+                }
+            }
+            let Some(onnx) = onnx else {
+                if json {
+                    println!("{}", serde_json::json!({ "policy_file": policy_file }));
+                }
+                return Ok(());
+            };
             let r = rhyloc::export::export_onnx(&policy, &onnx)?;
             if json {
                 println!(

@@ -44,7 +44,7 @@ pub const BALANCE_POSTURE_GAIN: f32 = 3.0;
 pub const TROT_FREQ_HZ: f32 = 2.5;
 pub const TROT_HIP_AMPLITUDE_RAD: f32 = 0.15;
 pub const TROT_KNEE_LIFT_RAD: f32 = 0.5;
-/// Time at which `push_newtons` starts (s) and how long it lasts (s), SPEC.md §3.
+/// Time at which `push_newtons` starts (s) and how long it lasts (s), docs/spec.md §3.
 pub const PUSH_START_S: f64 = 1.0;
 pub const PUSH_DURATION_S: f64 = 0.2;
 /// State is sampled at the policy rate (s).

@@ -15,10 +15,10 @@ use serde::{Deserialize, Serialize};
 use crate::action::ActionMode;
 use crate::config::{Config, RewardWeights};
 use crate::error::Error;
-use crate::ppo::checkpoint::write_atomic;
+use crate::files::write_atomic;
 
 /// Number of reward terms (paper Sec. III-E).
-const NUM_TERMS: usize = 15;
+use crate::reward::NUM_TERMS;
 /// Seed stream of the weight-noise draws (apart from the trainers' streams).
 const NOISE_STREAM: u64 = 1 << 41;
 
@@ -187,13 +187,13 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                     // modes are compared on the same reward variants.
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream(NOISE_STREAM + variant as u64);
-                    let mut w = cfg.reward.weights.as_array();
+                    let mut w = cfg.reward.weights.0;
                     for &t in &spec.terms {
                         let f = 1.0 + rng.random_range(-spec.weight_noise..=spec.weight_noise);
                         w[t - 1] *= f;
                         weights.insert(t.to_string(), w[t - 1]);
                     }
-                    cfg.reward.weights = RewardWeights::from_array(w);
+                    cfg.reward.weights = RewardWeights(w);
                     name = format!("{name}_w{variant}");
                 }
                 let config = spec.out.join("configs").join(format!("{name}.toml"));
@@ -234,7 +234,7 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
 /// Plans `spec` and writes `DIR/configs/*.toml`, `DIR/jobs.txt` and `DIR/sweep.json`.
 pub fn write(spec: &SweepSpec) -> Result<Manifest, Error> {
     let (manifest, configs) = plan(spec)?;
-    crate::error::create_out_dir(&spec.out.join("configs"))?;
+    crate::files::create_out_dir(&spec.out.join("configs"))?;
     for (job, cfg) in manifest.jobs.iter().zip(&configs) {
         let text = format!(
             "# rhyloc sweep job {} (from {})\n{}",
@@ -258,7 +258,7 @@ pub fn write(spec: &SweepSpec) -> Result<Manifest, Error> {
 /// Reads `DIR/sweep.json`.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, Error> {
     let path = dir.join("sweep.json");
-    let text = crate::error::read_text(&path, "cannot read the sweep (run `rhyloc sweep` first)")?;
+    let text = crate::files::read_text(&path, "cannot read the sweep (run `rhyloc sweep` first)")?;
     serde_json::from_str(&text).map_err(|e| Error::Config {
         file: path.display().to_string(),
         msg: e.to_string(),
@@ -344,7 +344,7 @@ pub fn run_jobs(
         return Err(Error::invalid("-j", "must be at least 1"));
     }
     let logs = dir.join("logs");
-    crate::error::create_out_dir(&logs)?;
+    crate::files::create_out_dir(&logs)?;
     let total = manifest.jobs.len();
     let mut pending = manifest.jobs.iter();
     let mut running: Vec<(usize, &Job, Child, PathBuf, std::time::Instant)> = Vec::new();
@@ -443,10 +443,10 @@ mod tests {
         s.variants = 4;
         let (m, cfgs) = plan(&s).unwrap();
         assert_eq!(m.jobs.len(), 12);
-        let base = RewardWeights::default().as_array();
+        let base = RewardWeights::default().0;
         let mut distinct = std::collections::BTreeSet::new();
         for (job, cfg) in m.jobs.iter().zip(&cfgs) {
-            let w = cfg.reward.weights.as_array();
+            let w = cfg.reward.weights.0;
             for t in 0..NUM_TERMS {
                 if [5, 6, 7].contains(&t) {
                     let f = w[t] / base[t];

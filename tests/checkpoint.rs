@@ -52,7 +52,15 @@ fn a_checkpoint_of_another_shape_is_refused() {
     cfg.ppo.hidden = vec![8];
     let mut ck = checkpoint(cfg, 48);
     ck.config.env.mode = ActionMode::RhyInc;
-    let e = Checkpoint::from_bytes(&ck.to_bytes().unwrap(), "runs/x/last.safetensors")
+    // The header describes the networks it holds (48 inputs), which disagrees with its
+    // config: refused. Made to agree, the tensors' shapes are what is refused.
+    let bytes = ck.to_bytes().unwrap();
+    let e = Checkpoint::from_bytes(&bytes, "runs/x/last.safetensors")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("obs_dim 48") && e.contains("obs_dim 60"), "{e}");
+    let agreeing = edit_header(&bytes, r#"\"obs_dim\":48"#, r#"\"obs_dim\":60"#);
+    let e = Checkpoint::from_bytes(&agreeing, "runs/x/last.safetensors")
         .unwrap_err()
         .to_string();
     assert!(
@@ -100,7 +108,7 @@ fn a_header_that_disagrees_with_its_config_or_names_an_unknown_activation_is_ref
         .to_string();
     assert!(
         e.starts_with("c.safetensors: header says mode")
-            && e.contains(&format!("act_dim {}, but", act + 1))
+            && e.contains(&format!("act_dim {}, hidden", act + 1))
             && e.contains(&format!("act_dim {act}")),
         "{e}"
     );

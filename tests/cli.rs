@@ -132,6 +132,11 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
     assert_eq!(rows("metrics.csv"), 3);
     assert_eq!(rows("tracking.csv"), 1);
     assert!(dir.join("checkpoints/iter_000003.safetensors").exists());
+    // The run's policy file is the latest checkpoint's policy.
+    let policy = rhyloc::policy::Policy::load(&dir.join("policy.safetensors")).unwrap();
+    let last = rhyloc::ppo::checkpoint::Checkpoint::load(&dir.join("last.safetensors")).unwrap();
+    assert_eq!(policy, last.policy());
+    assert_eq!(policy.iteration, 3);
     let header = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     for col in [
         "reward_rg_phase",
@@ -242,6 +247,17 @@ fn train_refuses_bad_input_in_one_line() {
         "--iterations: must be at least 1",
     );
     fails_with(&["train"], "--config");
+    // The shipped policy is a policy file: no training state to resume or start from.
+    for flag in ["--resume", "--init"] {
+        let mut args = vec!["train", flag, "assets/policies/rhy_inc.safetensors"];
+        if flag == "--init" {
+            args.extend(["--config", "configs/quick.toml"]);
+        }
+        fails_with(
+            &args,
+            "assets/policies/rhy_inc.safetensors: is a policy file (actor and normaliser only",
+        );
+    }
 }
 
 #[test]
@@ -340,7 +356,7 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     std::fs::remove_dir_all(&dir).ok();
     fails_with(
         &["eval", "--checkpoint", "no.safetensors"],
-        "no.safetensors: cannot read checkpoint",
+        "no.safetensors: cannot read policy",
     );
     fails_with(
         &["eval", "--checkpoint", "no.safetensors", "--seconds", "1"],
@@ -442,7 +458,7 @@ fn export_writes_onnx_and_parity_vectors_and_refuses_bad_input() {
             "--onnx",
             onnx.to_str().unwrap(),
         ],
-        "no.safetensors: cannot read checkpoint",
+        "no.safetensors: cannot read policy",
     );
     let missing_dir = dir.join("nope/actor.onnx");
     fails_with(
@@ -462,7 +478,7 @@ fn export_writes_onnx_and_parity_vectors_and_refuses_bad_input() {
 fn deploy_refuses_bad_input_in_one_line() {
     fails_with(
         &["deploy", "--sim", "--policy", "no.safetensors"],
-        "no.safetensors: cannot read checkpoint",
+        "no.safetensors: cannot read policy",
     );
     fails_with(
         &[
@@ -596,8 +612,16 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     let noised = std::fs::read_to_string(dir.join("configs/rhy_inc_s1_w0.toml")).unwrap();
     let cfg = rhyloc::config::Config::parse(&noised, "job config").unwrap();
     assert_eq!(cfg.env.seed, 1);
-    assert_ne!(cfg.reward.weights.foot_stance, 1.0, "term 7 noised");
-    assert_eq!(cfg.reward.weights.balance, 1.3, "term 4 not");
+    assert_ne!(
+        cfg.reward.weights.get("foot_stance").unwrap(),
+        1.0,
+        "term 7 noised"
+    );
+    assert_eq!(
+        cfg.reward.weights.get("balance").unwrap(),
+        1.3,
+        "term 4 not"
+    );
     // A job line runs as written, from the crate root as a user would.
     let status = Command::new("sh")
         .arg("-c")

@@ -4,7 +4,8 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use rhyloc::config::{Config, SimConfig, TerrainKind};
 use rhyloc::deploy::estimator::{Estimator, EstimatorConfig, EstimatorInput};
-use rhyloc::deploy::{self, DeployOptions, TimedCommand};
+use rhyloc::deploy::mock::{MockSensors, MockWorld};
+use rhyloc::deploy::{self, DeployOptions, LoopOptions, StateSource, TimedCommand};
 use rhyloc::robot::kinematics::Kinematics;
 use rhyloc::robot::{NUM_JOINTS, NUM_LEGS};
 use rhyloc::scenario::{Gait, gait_targets};
@@ -112,22 +113,30 @@ fn the_estimator_tracks_a_trot_with_contacts_and_drifts_without() {
 fn opts(policy: &std::path::Path, faults: &[&str], seconds: f64) -> DeployOptions {
     DeployOptions {
         policy: Some(policy.to_path_buf()),
-        schedule: vec![TimedCommand {
-            t_s: 0.0,
-            command: [0.5, 0.0, 0.0],
-        }],
-        duration_s: seconds,
-        log: None,
-        no_rg_contacts: false,
-        compare_estimators: true,
-        realtime: false,
-        terrain: TerrainKind::Flat,
-        friction: None,
-        drag: None,
-        faults: faults
-            .iter()
-            .map(|f| deploy::parse_fault(f).unwrap())
-            .collect(),
+        run: LoopOptions {
+            schedule: vec![TimedCommand {
+                t_s: 0.0,
+                command: [0.5, 0.0, 0.0],
+            }],
+            duration_s: seconds,
+            log: None,
+            no_rg_contacts: false,
+            compare_estimators: true,
+            realtime: false,
+            state_source: StateSource::Kalman,
+            marked_window_s: None,
+        },
+        world: MockWorld {
+            terrain: TerrainKind::Flat,
+            friction: None,
+            drag: None,
+            faults: faults
+                .iter()
+                .map(|f| deploy::parse_fault(f).unwrap())
+                .collect(),
+            sensors: MockSensors::default(),
+            seed: 1,
+        },
         seed: 1,
     }
 }
@@ -151,14 +160,14 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
     let p = policy(&dir);
     let m = model();
     // 10 % lost IMU frames: held over, counted, no safe mode from drops this short.
-    let r = deploy::run(&opts(&p, &["imu-drop:0.1"], 3.0), &m).unwrap();
+    let r = deploy::run_sim(&opts(&p, &["imu-drop:0.1"], 3.0), &m).unwrap();
     assert!(r.imu_frames_dropped > 10, "{r:?}");
     assert!(
         r.safe_mode.iter().all(|e| !e.reason.contains("IMU")),
         "{r:?}"
     );
     // A stuck encoder is found within 10 periods of its onset.
-    let r = deploy::run(&opts(&p, &["encoder-stuck:FR_knee@1"], 3.0), &m).unwrap();
+    let r = deploy::run_sim(&opts(&p, &["encoder-stuck:FR_knee@1"], 3.0), &m).unwrap();
     let e = r
         .safe_mode
         .iter()
@@ -167,7 +176,7 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
     assert!(e.t_s >= 1.0 && e.t_s < 1.2, "{e:?}");
     assert_eq!(r.safe_mode_events, 1, "latched: one event");
     // A 100 ms latency spike makes the frames stale: safe mode, said why.
-    let r = deploy::run(&opts(&p, &["latency-spike:100@1"], 3.0), &m).unwrap();
+    let r = deploy::run_sim(&opts(&p, &["latency-spike:100@1"], 3.0), &m).unwrap();
     assert!(
         r.safe_mode
             .first()
@@ -183,8 +192,8 @@ fn the_mcap_log_reads_back_with_every_channel_and_monotonic_time() {
     let p = policy(&dir);
     let log = dir.join("run.mcap");
     let mut o = opts(&p, &["imu-drop:0.2", "encoder-stuck:RL_hip@1.5"], 2.0);
-    o.log = Some(log.clone());
-    let r = deploy::run(&o, &model()).unwrap();
+    o.run.log = Some(log.clone());
+    let r = deploy::run_sim(&o, &model()).unwrap();
     assert_eq!(r.log.as_deref(), Some(log.as_path()));
     let bytes = std::fs::read(&log).unwrap();
     let mut counts = std::collections::BTreeMap::<String, usize>::new();
@@ -260,12 +269,13 @@ fn the_shipped_policy_walks_at_1_mps_with_the_estimator_within_0_1() {
     let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("assets/policies/rhy_inc.safetensors");
     let mut o = opts(&shipped, &[], 10.0);
-    o.schedule[0].command = [1.0, 0.0, 0.0];
-    o.seed = 0;
-    let r = deploy::run(&o, &model()).unwrap();
-    assert!(!r.fell && r.safe_mode_events == 0, "{r:?}");
-    assert!((r.mean_speed_mps - 1.0).abs() < 0.15, "{r:?}");
-    assert!(r.est_err_vx_mps <= 0.1, "{r:?}");
+    o.run.schedule[0].command = [1.0, 0.0, 0.0];
+    (o.seed, o.world.seed) = (0, 0);
+    let r = deploy::run_sim(&o, &model()).unwrap();
+    assert!(r.fell == Some(false) && r.safe_mode_events == 0, "{r:?}");
+    assert!((r.mean_speed_mps.unwrap() - 1.0).abs() < 0.15, "{r:?}");
+    let with = r.est_err_vx_mps.unwrap();
+    assert!(with <= 0.1, "{r:?}");
     let without = r.est_err_vx_no_rg_mps.unwrap();
-    assert!(without > 3.0 * r.est_err_vx_mps, "{r:?}");
+    assert!(without > 3.0 * with, "{r:?}");
 }

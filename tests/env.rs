@@ -4,9 +4,9 @@
 use rapier3d::math::Vector;
 use rhyloc::action::ActionMode;
 use rhyloc::config::Config;
-use rhyloc::env::obs::{self, ObsState};
 use rhyloc::env::vec_env::VecEnv;
 use rhyloc::env::{Env, EnvParams, on_hills};
+use rhyloc::policy::obs::{self, ObsState};
 use rhyloc::rhythm::Rhythm;
 use rhyloc::robot::{self, RobotModel};
 use rhyloc::sim::Terrain;
@@ -187,7 +187,7 @@ fn increments_move_targets_by_at_most_dq_max() {
     let m = model();
     let cfg = calm(ActionMode::RhyInc, 1);
     let p = EnvParams::new(&cfg, &m);
-    assert!((p.joint_command.dq_max_rad - 0.106).abs() < 1e-6);
+    assert!((p.spec.joints.dq_max_rad - 0.106).abs() < 1e-6);
     let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
     let mut a = vec![5.0f32; 16];
     for k in 0..20 {
@@ -357,17 +357,17 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
     let mut a = (
         Sim::new(&m, &cfg.sim, Terrain::Flat),
         rhythm_a,
-        p.joint_command.q_ref,
+        p.spec.joints.q_ref,
         cmd_a,
     );
     let mut b = (
         Sim::new(&m, &cfg.sim, Terrain::Flat),
         rhythm_b,
-        p.joint_command.q_ref,
+        p.spec.joints.q_ref,
         cmd_b,
     );
     for s in [&mut a.0, &mut b.0] {
-        s.reset(Vector::ZERO, 0.0, &p.joint_command.q_ref, RESET_CLEARANCE_M);
+        s.reset(Vector::ZERO, 0.0, &p.spec.joints.q_ref, RESET_CLEARANCE_M);
     }
     let observe = |w: &(Sim, Rhythm, [f32; 12], [f32; 3])| {
         let mut o = vec![0.0; mode.obs_dim()];
@@ -398,8 +398,8 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
         mir.act.apply(&act_a, &mut act_b);
         for (w, act) in [(&mut a, &act_a), (&mut b, &act_b)] {
             let (rg, joints) = mode.split(act);
-            w.1.step(&rg, p.f_max_hz, p.policy_dt_s);
-            w.2 = p.joint_command.targets(&joints, &w.2);
+            w.1.step(&rg, p.spec.rg_f_max_hz, p.spec.policy_dt_s as f32);
+            w.2 = p.spec.joints.targets(&joints, &w.2);
             w.0.set_q_target(&w.2);
             w.0.step_n(p.physics_steps_per_policy_step);
         }
@@ -417,7 +417,7 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
             }
         }
     }
-    let moved = (0..12).any(|j| (observe(&a)[12 + j] - p.joint_command.q_ref[j]).abs() > 0.1);
+    let moved = (0..12).any(|j| (observe(&a)[12 + j] - p.spec.joints.q_ref[j]).abs() > 0.1);
     assert!(moved, "the action moved the joints");
     assert!(
         worst_position < 0.01,

@@ -129,19 +129,17 @@ fn stance_quality_measures_slide_in_contact_and_rg_agreement() {
 #[test]
 fn the_shipped_policy_trots_at_1_mps() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let ck = rhyloc::ppo::checkpoint::Checkpoint::load(
-        &root.join("assets/policies/rhy_inc.safetensors"),
-    )
-    .unwrap();
+    let policy =
+        rhyloc::policy::Policy::load(&root.join("assets/policies/rhy_inc.safetensors")).unwrap();
     let model = rhyloc::robot::urdf::load(&rhyloc::default_urdf_path()).unwrap();
     let setup = rhyloc::eval::EvalSetup {
         terrain: rhyloc::config::TerrainKind::Flat,
         pushes: false,
         episode_s: 10.0,
         score_from_s: 1.0,
-        seed: rhyloc::ppo::tracking::SEED,
+        seed: rhyloc::eval::tracking::SEED,
     };
-    let r = rhyloc::eval::run_episode(&ck.ac, &ck.config, &model, &setup, [1.0, 0.0, 0.0], 2);
+    let r = rhyloc::eval::run_episode(&policy, &model, &setup, [1.0, 0.0, 0.0], 2);
     assert!(!r.fell, "{r:?}");
     assert!(r.e_vx < 0.15, "{r:?}");
     assert!(r.trot_score >= 0.8, "{r:?}");

@@ -8,7 +8,7 @@ use rhyloc::action::ActionMode;
 use rhyloc::config::Config;
 use rhyloc::export::onnx::Parity;
 use rhyloc::export::onnx_proto::ModelProto;
-use rhyloc::export::{export_onnx, parity_path};
+use rhyloc::export::{export_onnx_file, parity_path};
 use tract_onnx::prelude::*;
 
 mod common;
@@ -69,7 +69,7 @@ fn exported_actor_matches_rhylocs_mlp_in_tract_for_every_batch_size() {
         let dir = tmp(mode.name());
         let policy = trained_like(mode, &dir);
         let onnx = dir.join("actor.onnx");
-        let r = export_onnx(&policy, &onnx).unwrap();
+        let r = export_onnx_file(&policy, &onnx).unwrap();
         assert_eq!((r.obs_dim, r.act_dim), (mode.obs_dim(), mode.act_dim()));
         let parity: Parity =
             serde_json::from_slice(&std::fs::read(parity_path(&onnx)).unwrap()).unwrap();
@@ -97,7 +97,7 @@ fn the_graph_is_a_standard_model_with_normaliser_gemm_elu_and_metadata() {
     let dir = tmp("graph");
     let policy = trained_like(ActionMode::RhyInc, &dir);
     let onnx = dir.join("actor.onnx");
-    export_onnx(&policy, &onnx).unwrap();
+    export_onnx_file(&policy, &onnx).unwrap();
     let m = ModelProto::decode(std::fs::read(&onnx).unwrap().as_slice()).unwrap();
     assert_eq!(m.ir_version, 8);
     assert_eq!(m.opset_import[0].version, 17);
@@ -145,7 +145,10 @@ fn the_graph_is_a_standard_model_with_normaliser_gemm_elu_and_metadata() {
         "{order}"
     );
     assert_eq!(meta("rhyloc.action_order").split(',').count(), 16);
-    assert!(meta("rhyloc.action_meaning").contains("RG frequency"));
+    assert!(meta("rhyloc.rg").contains("rg_f_max_hz * clip((o_rg + 1) / 2, 0, 1)"));
+    let dq: f64 = meta("rhyloc.dq_max_rad").parse().unwrap();
+    assert!((dq - 10.6 * 0.01).abs() < 1e-6, "{dq}");
+    assert_eq!(meta("rhyloc.q_ref_rad").split(',').count(), 12);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -153,21 +156,20 @@ fn the_graph_is_a_standard_model_with_normaliser_gemm_elu_and_metadata() {
 fn a_missing_or_misshapen_policy_is_refused_and_nothing_is_written() {
     let dir = tmp("bad");
     let onnx = dir.join("actor.onnx");
-    let e = export_onnx(&dir.join("none.safetensors"), &onnx)
+    let e = export_onnx_file(&dir.join("none.safetensors"), &onnx)
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("none.safetensors: cannot read checkpoint"),
-        "{e}"
-    );
+    assert!(e.contains("none.safetensors: cannot read policy"), "{e}");
     // Networks for 48 observations under a config that says rhy_inc (60).
     let mut ck = checkpoint(Config::default(), 48);
     ck.config.env.mode = ActionMode::RhyInc;
     let bad = dir.join("bad.safetensors");
     std::fs::write(&bad, ck.to_bytes().unwrap()).unwrap();
-    let e = export_onnx(&bad, &onnx).unwrap_err().to_string();
+    let e = export_onnx_file(&bad, &onnx).unwrap_err().to_string();
     assert!(
-        e.contains("tensor 'actor.0.weight' is F32 [256, 48], expected F32 [256, 60]"),
+        e.contains("bad.safetensors: header says")
+            && e.contains("obs_dim 48")
+            && e.contains("obs_dim 60"),
         "{e}"
     );
     assert!(!onnx.exists() && !parity_path(&onnx).exists());
@@ -186,7 +188,7 @@ fn the_shipped_policy_exports_to_the_committed_onnx_and_runs_in_tract_to_1e5() {
     // Re-exporting the shipped checkpoint gives the committed files byte for byte.
     let dir = tmp("shipped");
     let onnx = dir.join("rhy_inc.onnx");
-    export_onnx(&root.join("rhy_inc.safetensors"), &onnx).unwrap();
+    export_onnx_file(&root.join("rhy_inc.safetensors"), &onnx).unwrap();
     assert_eq!(
         std::fs::read(&onnx).unwrap(),
         std::fs::read(&committed).unwrap()

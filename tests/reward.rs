@@ -1,9 +1,10 @@
 //! Each of the 15 reward terms against a value computed by hand from the paper's formulas
-//! (SPEC.md §4) for one constructed state.
+//! (docs/spec.md §4) for one constructed state.
 
 use rapier3d::math::Vector;
 use rhyloc::config::RewardConfig;
-use rhyloc::env::reward::{self, NUM_TERMS, RewardInput, RewardParams, TERM_NAMES};
+use rhyloc::env::reward_params;
+use rhyloc::reward::{self, NUM_TERMS, RewardInput, TERM_NAMES};
 
 fn close(got: f32, want: f64, what: &str) {
     let tol = 1e-5 * want.abs().max(1.0);
@@ -56,7 +57,7 @@ fn every_term_matches_the_hand_computed_value() {
         c: [1.0, 1.2, 1.3, 7.5],
         ..RewardConfig::default()
     };
-    let p = RewardParams::new(&cfg);
+    let p = reward_params(&cfg);
     let mut action = vec![0.0f32; 16];
     let mut prev = vec![0.0f32; 16];
     action[0] = 0.3;
@@ -90,7 +91,7 @@ fn every_term_matches_the_hand_computed_value() {
 
 #[test]
 fn without_the_rg_terms_14_and_15_are_off() {
-    let p = RewardParams::new(&RewardConfig::default());
+    let p = reward_params(&RewardConfig::default());
     let a = vec![0.0f32; 12];
     let t = reward::terms(&p, &input(&a, &a, false), 1.0);
     assert_eq!((t[13], t[14]), (0.0, 0.0));
@@ -100,9 +101,9 @@ fn without_the_rg_terms_14_and_15_are_off() {
 #[test]
 fn weights_come_from_config_and_curriculum_spares_terms_1_to_3() {
     let mut cfg = RewardConfig::default();
-    cfg.weights.forward_velocity = 10.0;
-    cfg.weights.foot_stance = 0.0;
-    let p = RewardParams::new(&cfg);
+    cfg.weights.set("forward_velocity", 10.0);
+    cfg.weights.set("foot_stance", 0.0);
+    let p = reward_params(&cfg);
     let a = vec![0.0f32; 16];
     let full = reward::terms(&p, &input(&a, &a, true), 1.0);
     let zero_kc = reward::terms(&p, &input(&a, &a, true), 0.0);

@@ -1,4 +1,4 @@
-//! The URDF loader: the bundled robot maps as SPEC.md §2 says; bad files fail with a
+//! The URDF loader: the bundled robot maps as docs/spec.md §2 says; bad files fail with a
 //! message naming the file and the joint or link.
 
 use rhyloc::robot::{self, LEG_NAMES, NUM_JOINTS, urdf};

@@ -1,11 +1,21 @@
 //! The interface between the deploy loop and a robot: Mini-Cheetah-like messages and the
-//! trait a hardware driver implements (the mock in [`super::mock`] is the other one).
+//! trait a driver implements. The mock in [`super::mock`] is one; a hardware driver is one
+//! new file implementing [`Driver`]. Only a simulated robot can also say what really
+//! happened ([`GroundTruth`]), which the loop uses for scoring and never for control.
 
 use crate::robot::NUM_JOINTS;
+use crate::sim::RobotState;
 
 /// One joint's command to its motor controller, which closes the PD loop itself:
 /// τ = kp (q_des − q) + kd (q̇_des − q̇) + τ_ff.
-pub type MotorCommand = crate::sim::MotorGains;
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct MotorCommand {
+    pub q_des: f32,
+    pub qd_des: f32,
+    pub kp: f32,
+    pub kd: f32,
+    pub tau_ff: f32,
+}
 
 /// An IMU sample, body frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
@@ -44,4 +54,20 @@ pub trait Driver {
     fn write(&mut self, cmd: &[MotorCommand; NUM_JOINTS]) -> Result<(), DriverFault>;
     /// Waits for (hardware) or simulates (mock) one control period of `dt_s`.
     fn advance(&mut self, dt_s: f64) -> Result<(), DriverFault>;
+    /// What really happened, if this driver knows (a simulated robot); `None` on hardware.
+    fn ground_truth(&self) -> Option<&dyn GroundTruth> {
+        None
+    }
+}
+
+/// The true state of a simulated robot, for scoring a run and for running it on a perfect
+/// estimator (`--estimator truth`).
+pub trait GroundTruth {
+    /// The robot's true state now.
+    fn state(&self) -> RobotState;
+    /// What perfect sensors read at `stamp_s` (the time of a [`SensorFrame`]): body
+    /// velocities, gravity direction, q and q̇, without noise or bias.
+    fn sensed_at(&self, stamp_s: f64) -> Option<crate::sim::SensorFrame>;
+    /// The sensor latency of this run (s).
+    fn latency_s(&self) -> f64;
 }

@@ -1,5 +1,7 @@
 //! The deploy log: an MCAP file (the `mcap` crate) of JSON messages with JSON-schema
 //! channels, so Foxglove shows the base pose (`foxglove.FrameTransform`) and plots the rest.
+//! [`write_period`] writes one control period; `/policy` holds the observation and the
+//! action, so a log can be replayed against an exported policy.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -9,10 +11,12 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
+use super::Period;
+use super::safety::Notice;
 use crate::error::Error;
 
 /// Every topic the deploy loop writes, with its schema name.
-pub const TOPICS: [(&str, &str); 11] = [
+pub const TOPICS: [(&str, &str); 12] = [
     ("/tf", "foxglove.FrameTransform"),
     ("/tf_estimated", "foxglove.FrameTransform"),
     ("/joint_states", "rhyloc.JointStates"),
@@ -24,6 +28,7 @@ pub const TOPICS: [(&str, &str); 11] = [
     ("/motor_command", "rhyloc.MotorCommand"),
     ("/safe_mode", "rhyloc.SafeMode"),
     ("/faults", "rhyloc.Fault"),
+    ("/policy", "rhyloc.Policy"),
 ];
 
 const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
@@ -183,4 +188,126 @@ impl McapLog {
         })?;
         Ok(self.path)
     }
+}
+
+/// Writes what one control period did: notices and a safe-mode entry on `/faults` and
+/// `/safe_mode`; once there is a frame, the true and estimated base pose, joints, IMU,
+/// velocities, rhythm, contacts, command, motor commands and, when the policy acted, its
+/// observation and action (`/policy`, with the rhythm and q̂ it started the period with
+/// recoverable from the previous message).
+pub fn write_period(l: &mut McapLog, p: &Period) -> Result<(), Error> {
+    let t = p.t_s;
+    for n in p.notices {
+        let msg = match n {
+            Notice::StaleOrMissingFrame { age_ms } => {
+                serde_json::json!({"kind": "stale-or-missing-frame", "age_ms": age_ms})
+            }
+            Notice::ImuDropped => serde_json::json!({"kind": "imu-dropped"}),
+        };
+        l.write("/faults", t, &msg)?;
+    }
+    if let Some(e) = p.safe_mode_entered {
+        l.write(
+            "/safe_mode",
+            t,
+            &serde_json::json!({"t_s": e.t_s, "reason": e.reason}),
+        )?;
+    }
+    let Some((f, imu, est)) = p.sensed else {
+        return Ok(());
+    };
+    let qi = super::quat_of(imu);
+    let rotation = Quat {
+        x: qi.i,
+        y: qi.j,
+        z: qi.k,
+        w: qi.w,
+    };
+    if let Some(truth) = p.truth {
+        let (pos, r) = (truth.base_pos_world_m, truth.base_rot_world);
+        l.write(
+            "/tf",
+            t,
+            &FrameTransform {
+                timestamp: Timestamp::of(t),
+                parent_frame_id: "world".into(),
+                child_frame_id: "base".into(),
+                translation: Xyz {
+                    x: pos.x as f64,
+                    y: pos.y as f64,
+                    z: pos.z as f64,
+                },
+                rotation: Quat {
+                    x: r.x as f64,
+                    y: r.y as f64,
+                    z: r.z as f64,
+                    w: r.w as f64,
+                },
+            },
+        )?;
+    }
+    let pe = est.pos_world;
+    l.write(
+        "/tf_estimated",
+        t,
+        &FrameTransform {
+            timestamp: Timestamp::of(t),
+            parent_frame_id: "world".into(),
+            child_frame_id: "base_estimated".into(),
+            translation: Xyz {
+                x: pe.x,
+                y: pe.y,
+                z: pe.z,
+            },
+            rotation,
+        },
+    )?;
+    let mut joints = serde_json::json!({
+        "stamp_s": f.stamp_s, "q_rad": f.q_rad, "qd_rad_s": f.qd_rad_s,
+        "q_hat_rad": p.runtime.q_hat(),
+    });
+    let vb = est.vel_body;
+    let ve = qi * vb;
+    let mut vel = serde_json::json!({
+        "est_world": [ve.x, ve.y, ve.z], "est_body": [vb.x, vb.y, vb.z], "est_body_x": vb.x,
+    });
+    if let Some(truth) = p.truth {
+        joints["q_true_rad"] = serde_json::json!(truth.q_rad);
+        joints["tau_nm"] = serde_json::json!(truth.tau_nm);
+        let vt = truth.base_lin_vel_world;
+        vel["true_world"] = serde_json::json!([vt.x, vt.y, vt.z]);
+        vel["true_body_x"] = serde_json::json!(truth.base_lin_vel_body.x);
+    }
+    if let Some(v2) = est.vel_body_no_rg {
+        vel["est_no_rg_body_x"] = serde_json::json!(v2.x);
+    }
+    l.write("/joint_states", t, &joints)?;
+    l.write("/imu", t, imu)?;
+    l.write("/velocity", t, &vel)?;
+    let rhythm = p.runtime.rhythm();
+    l.write(
+        "/rhythm",
+        t,
+        &serde_json::json!({"phase_rad": rhythm.phase, "freq_hz": rhythm.freq_hz}),
+    )?;
+    let mut contacts = serde_json::json!({"rg": rhythm.stance_all()});
+    if let Some(truth) = p.truth {
+        contacts["true"] = serde_json::json!(truth.foot_contact);
+    }
+    l.write("/contacts", t, &contacts)?;
+    let c = p.command;
+    l.write(
+        "/command",
+        t,
+        &serde_json::json!({"vx": c[0], "vy": c[1], "wz": c[2]}),
+    )?;
+    l.write("/motor_command", t, p.motor)?;
+    if let (Some(obs), Some(action)) = (p.obs, p.action) {
+        l.write(
+            "/policy",
+            t,
+            &serde_json::json!({"obs": obs, "action": action}),
+        )?;
+    }
+    Ok(())
 }

@@ -1,15 +1,18 @@
 //! The mock Mini Cheetah: the rapier robot at the physics rate behind the [`Driver`] trait,
 //! with the motor PD inside the "motor", encoder and IMU noise, IMU bias, sensor latency and
-//! injectable faults. Ground truth stays available for the log and the summary.
+//! injectable faults, in a world ([`MockWorld`]: terrain, friction, a rope's drag) of its
+//! own. Ground truth is available through [`GroundTruth`] for scoring and logging.
 
 use std::collections::VecDeque;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::driver::{Driver, DriverFault, ImuSample, MotorCommand, SensorFrame};
-use crate::robot::NUM_JOINTS;
-use crate::sim::{GRAVITY_M_S2, RobotState, Sim, Vector};
+use super::driver::{Driver, DriverFault, GroundTruth, ImuSample, MotorCommand, SensorFrame};
+use crate::config::{SimConfig, TerrainKind};
+use crate::error::Error;
+use crate::robot::{NUM_JOINTS, RobotModel};
+use crate::sim::{self, GRAVITY_M_S2, MotorGains, RobotState, Sim, Terrain, Vector};
 
 /// Sensor imperfections of the mock (uniform noise of ± these amplitudes, fixed biases drawn
 /// once per run within ± the bias amplitudes).
@@ -23,7 +26,7 @@ pub struct MockSensors {
     pub accel_bias_m_s2: f64,
     /// Orientation noise as a small random rotation (rad per axis).
     pub orientation_noise_rad: f64,
-    /// Latency drawn once per run (SPEC/Table I: 16–28 ms).
+    /// Latency drawn once per run (Table I: 16–28 ms).
     pub latency_ms: [f64; 2],
 }
 
@@ -38,6 +41,22 @@ impl Default for MockSensors {
             accel_bias_m_s2: 0.05,
             orientation_noise_rad: 0.002,
             latency_ms: [16.0, 28.0],
+        }
+    }
+}
+
+impl MockSensors {
+    /// Perfect sensors: no noise, no bias, a fixed latency (ms).
+    pub fn perfect(latency_ms: f64) -> Self {
+        MockSensors {
+            q_noise_rad: 0.0,
+            qd_noise_rad_s: 0.0,
+            gyro_noise_rad_s: 0.0,
+            gyro_bias_rad_s: 0.0,
+            accel_noise_m_s2: 0.0,
+            accel_bias_m_s2: 0.0,
+            orientation_noise_rad: 0.0,
+            latency_ms: [latency_ms; 2],
         }
     }
 }
@@ -65,14 +84,26 @@ pub struct Drag {
     pub to_s: f64,
 }
 
+/// The mock robot's world: everything about a deploy run that is not the loop's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MockWorld {
+    pub terrain: TerrainKind,
+    /// Ground friction, instead of the training config's.
+    pub friction: Option<f64>,
+    pub drag: Option<Drag>,
+    pub faults: Vec<Fault>,
+    pub sensors: MockSensors,
+    /// Seeds the terrain, the latency draw, biases and noise.
+    pub seed: u64,
+}
+
 /// What the simulator saw at one physics step (the mock's sensor history).
 #[derive(Clone, Copy, Debug)]
 struct Sample {
     t_s: f64,
-    q: [f32; NUM_JOINTS],
-    qd: [f32; NUM_JOINTS],
-    rot: crate::sim::Rotation,
-    gyro_body: Vector,
+    /// What perfect sensors read (body velocities, gravity, q, q̇).
+    truth: sim::SensorFrame,
+    rot: sim::Rotation,
     lin_vel_world: Vector,
 }
 
@@ -94,13 +125,34 @@ pub struct MockDriver {
 }
 
 impl MockDriver {
-    pub fn new(
-        sim: Sim,
-        sensors: MockSensors,
-        faults: Vec<Fault>,
-        drag: Option<Drag>,
-        seed: u64,
-    ) -> Self {
+    /// The robot `model` standing at the origin of `world`, simulated with `sim_cfg` (a
+    /// policy's training config).
+    pub fn standing(
+        model: &RobotModel,
+        sim_cfg: &SimConfig,
+        world: MockWorld,
+    ) -> Result<Self, Error> {
+        let mut sim_cfg = sim_cfg.clone();
+        if let Some(mu) = world.friction {
+            sim_cfg.friction = mu;
+        }
+        sim_cfg.validate("command line")?;
+        let terrain = Terrain::new(world.terrain, &sim_cfg.terrain, world.seed);
+        let mut sim = Sim::new(model, &sim_cfg, terrain);
+        let q_ref = crate::robot::q_ref().map(|v| v as f32);
+        sim.reset(Vector::ZERO, 0.0, &q_ref, sim::RESET_CLEARANCE_M);
+        Ok(MockDriver::new(sim, world))
+    }
+
+    /// The mock around `sim` as it is now.
+    pub fn new(sim: Sim, world: MockWorld) -> Self {
+        let MockWorld {
+            sensors,
+            faults,
+            drag,
+            seed,
+            ..
+        } = world;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [lo, hi] = sensors.latency_ms;
         let latency_s = if hi > lo {
@@ -140,23 +192,18 @@ impl MockDriver {
         m
     }
 
-    /// The simulator's true state now (for logging and scoring, never for control).
-    pub fn truth(&self) -> &RobotState {
-        &self.truth
-    }
-
-    pub fn latency_s(&self) -> f64 {
-        self.latency_s
-    }
-
     fn record(&mut self) {
         let s = self.sim.state();
         self.history.push_back(Sample {
             t_s: s.time_s,
-            q: s.q_rad,
-            qd: s.qd_rad_s,
+            truth: sim::SensorFrame {
+                base_lin_vel_body: s.base_lin_vel_body,
+                base_ang_vel_body: s.base_ang_vel_body,
+                gravity_body: s.gravity_body,
+                q_rad: s.q_rad,
+                qd_rad_s: s.qd_rad_s,
+            },
             rot: s.base_rot_world,
-            gyro_body: s.base_ang_vel_body,
             lin_vel_world: s.base_lin_vel_world,
         });
         self.truth = s;
@@ -199,13 +246,16 @@ impl Driver for MockDriver {
     fn read(&mut self) -> Result<Option<SensorFrame>, DriverFault> {
         let now = self.now_s();
         let want = now - self.current_latency_s(now);
-        // The newest sample at least `latency` old.
-        let Some(k) = self.history.iter().rposition(|s| s.t_s <= want + 1e-9) else {
-            return Ok(None);
-        };
+        // The newest sample at least `latency` old; before the run the robot stood as it
+        // started, so early reads get the first sample.
+        let k = self
+            .history
+            .iter()
+            .rposition(|s| s.t_s <= want + 1e-9)
+            .unwrap_or(0);
         let s = self.history[k];
-        let mut q = s.q;
-        let mut qd = s.qd;
+        let mut q = s.truth.q_rad;
+        let mut qd = s.truth.qd_rad_s;
         let sn = self.sensors.clone();
         for j in 0..NUM_JOINTS {
             q[j] += self.noise(sn.q_noise_rad);
@@ -234,9 +284,9 @@ impl Driver for MockDriver {
             let (ab, gb) = (self.accel_bias, self.gyro_bias);
             let mut n3 = |a: f64| Vector::new(self.noise(a), self.noise(a), self.noise(a));
             let accel = specific + ab + n3(sn.accel_noise_m_s2);
-            let gyro = s.gyro_body + gb + n3(sn.gyro_noise_rad_s);
+            let gyro = s.truth.base_ang_vel_body + gb + n3(sn.gyro_noise_rad_s);
             let tilt = n3(sn.orientation_noise_rad);
-            let rot = s.rot * crate::sim::Rotation::from_scaled_axis(tilt);
+            let rot = s.rot * sim::Rotation::from_scaled_axis(tilt);
             ImuSample {
                 quat_wxyz: [rot.w, rot.x, rot.y, rot.z],
                 gyro_rad_s: gyro.to_array(),
@@ -260,8 +310,18 @@ impl Driver for MockDriver {
         }) {
             return Err(DriverFault("motor command is not finite".into()));
         }
-        self.sim.set_motor_commands(cmd);
+        self.sim.set_motor_commands(&cmd.map(|c| MotorGains {
+            q_des: c.q_des,
+            qd_des: c.qd_des,
+            kp: c.kp,
+            kd: c.kd,
+            tau_ff: c.tau_ff,
+        }));
         Ok(())
+    }
+
+    fn ground_truth(&self) -> Option<&dyn GroundTruth> {
+        Some(self)
     }
 
     fn advance(&mut self, dt_s: f64) -> Result<(), DriverFault> {
@@ -280,5 +340,23 @@ impl Driver for MockDriver {
             self.record();
         }
         Ok(())
+    }
+}
+
+impl GroundTruth for MockDriver {
+    fn state(&self) -> RobotState {
+        self.truth
+    }
+
+    fn sensed_at(&self, stamp_s: f64) -> Option<sim::SensorFrame> {
+        self.history
+            .iter()
+            .rev()
+            .find(|s| (s.t_s - stamp_s).abs() < 1e-9)
+            .map(|s| s.truth)
+    }
+
+    fn latency_s(&self) -> f64 {
+        self.latency_s
     }
 }

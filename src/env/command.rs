@@ -1,4 +1,4 @@
-//! Velocity commands (v̂x, v̂y, ω̂z), sampled uniformly per episode (SPEC.md §4).
+//! Velocity commands (v̂x, v̂y, ω̂z), sampled uniformly per episode (docs/spec.md §4).
 
 use rand::Rng;
 

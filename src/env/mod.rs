@@ -1,13 +1,12 @@
-//! One environment of the paper's MDP (SPEC.md §4): the simulator plus the rhythm
+//! One environment of the paper's MDP (docs/spec.md §4): the simulator plus the rhythm
 //! generator, the joint-command layer, observation (latency, noise), reward, commands,
 //! pushes, randomisation, termination and time-outs. [`vec_env::VecEnv`] runs many.
 
 pub mod command;
 pub mod curriculum;
 pub mod mirror;
-pub mod obs;
+pub mod noise;
 pub mod randomize;
-pub mod reward;
 pub mod vec_env;
 
 use std::time::Instant;
@@ -16,26 +15,27 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
-use crate::action::{ActionMode, JointCommand};
+use crate::action::ActionMode;
+use crate::config::RewardConfig;
 use crate::config::{
     CommandConfig, Config, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
 };
+use crate::policy::obs::ObsState;
+use crate::policy::{PolicyRuntime, RuntimeSpec};
+use crate::reward::{self, NUM_TERMS, RewardInput, RewardParams};
 use crate::rhythm::Rhythm;
-use crate::robot::{self, NUM_JOINTS, RobotModel};
+use crate::robot::{NUM_JOINTS, RobotModel};
 use crate::sim::{RESET_CLEARANCE_M, Sim, Terrain};
-use obs::ObsState;
-use reward::{NUM_TERMS, RewardInput, RewardParams};
 
 /// Everything an environment needs that does not change between steps, shared by all.
 #[derive(Clone, Debug)]
 pub struct EnvParams {
     pub mode: ActionMode,
-    pub joint_command: JointCommand,
+    /// What the policy runtime needs (the same contract a deployed policy carries).
+    pub spec: RuntimeSpec,
     pub reward: RewardParams,
     pub physics_steps_per_policy_step: usize,
-    pub policy_dt_s: f32,
     pub physics_dt_s: f64,
-    pub f_max_hz: f32,
     pub episode_steps: u32,
     pub hills_start_spread_m: f32,
     pub command: CommandConfig,
@@ -47,24 +47,13 @@ pub struct EnvParams {
 impl EnvParams {
     pub fn new(cfg: &Config, model: &RobotModel) -> Self {
         let e = &cfg.env;
-        let (lo, hi) = model.joint_limits();
         let substeps = (e.policy_dt_s / cfg.sim.dt_s).round() as usize;
         EnvParams {
             mode: e.mode,
-            joint_command: JointCommand {
-                mode: e.mode,
-                pos_scale_rad: e.pos_scale_rad as f32,
-                // Eq. 3: Δq_max = q̇_max·T.
-                dq_max_rad: (cfg.sim.speed_limit_rad_s * e.policy_dt_s) as f32,
-                q_ref: robot::q_ref().map(|v| v as f32),
-                q_lower: lo.map(|v| v as f32),
-                q_upper: hi.map(|v| v as f32),
-            },
-            reward: RewardParams::new(&cfg.reward),
+            spec: RuntimeSpec::new(cfg, model),
+            reward: reward_params(&cfg.reward),
             physics_steps_per_policy_step: substeps,
-            policy_dt_s: e.policy_dt_s as f32,
             physics_dt_s: cfg.sim.dt_s,
-            f_max_hz: e.f_max_hz as f32,
             episode_steps: (e.episode_s / e.policy_dt_s).round() as u32,
             hills_start_spread_m: e.hills_start_spread_m as f32,
             command: e.command.clone(),
@@ -100,8 +89,8 @@ pub struct Env {
     #[serde(with = "sim_bytes")]
     sim: Sim,
     rng: ChaCha8Rng,
-    rhythm: Rhythm,
-    q_target: [f32; NUM_JOINTS],
+    /// The rhythm and q̂, advanced by the same code as in deployment.
+    runtime: PolicyRuntime,
     prev_action: Vec<f32>,
     command: [f32; 3],
     latency_steps: usize,
@@ -126,8 +115,7 @@ impl Env {
         let mut env = Env {
             sim: Sim::new(model, &cfg.sim, terrain),
             rng,
-            rhythm: Rhythm::default(),
-            q_target: p.joint_command.q_ref,
+            runtime: PolicyRuntime::from_state(Rhythm::default(), p.spec.joints.q_ref),
             prev_action: vec![0.0; p.mode.act_dim()],
             command: [0.0; 3],
             latency_steps: 0,
@@ -150,7 +138,12 @@ impl Env {
     }
 
     pub fn rhythm(&self) -> &Rhythm {
-        &self.rhythm
+        self.runtime.rhythm()
+    }
+
+    /// The policy runtime's state (rhythm and q̂).
+    pub fn runtime(&self) -> &PolicyRuntime {
+        &self.runtime
     }
 
     /// Simulated time at which this episode started (s).
@@ -167,7 +160,7 @@ impl Env {
     }
 
     pub fn q_target(&self) -> &[f32; NUM_JOINTS] {
-        &self.q_target
+        self.runtime.q_hat()
     }
 
     /// Starts a new episode: Table I draw, pose, heading, command, RG phases.
@@ -189,14 +182,10 @@ impl Env {
         let yaw = self
             .rng
             .random_range(-std::f32::consts::PI..std::f32::consts::PI);
-        self.q_target = p.joint_command.q_ref;
-        self.sim.reset(xy, yaw, &self.q_target, RESET_CLEARANCE_M);
+        self.sim
+            .reset(xy, yaw, &p.spec.joints.q_ref, RESET_CLEARANCE_M);
         self.command = command::sample(&p.command, &mut self.rng);
-        self.rhythm = if p.mode.has_rg() {
-            Rhythm::random(&mut self.rng)
-        } else {
-            Rhythm::default()
-        };
+        self.runtime.reset(&p.spec, &mut self.rng);
         self.prev_action.iter_mut().for_each(|v| *v = 0.0);
         self.step_in_episode = 0;
         self.episode_start_s = self.sim.time_s();
@@ -212,20 +201,16 @@ impl Env {
                 .sensors()
                 .delayed(self.latency_steps.saturating_sub(1)),
         );
-        obs::add_noise(&mut s, &p.noise, &mut self.rng);
-        obs::build(p.mode, &self.command, &s, &self.q_target, &self.rhythm, out);
+        noise::add_noise(&mut s, &p.noise, &mut self.rng);
+        self.runtime.observe(&p.spec, &self.command, &s, out);
         self.timing.total_ns += t0.elapsed().as_nanos() as u64;
     }
 
     /// Applies `action`, advances one policy step and scores it with curriculum `k_c`.
     pub fn step(&mut self, p: &EnvParams, action: &[f32], k_c: f32) -> StepResult {
         let t0 = Instant::now();
-        let (rg_out, joint_out) = p.mode.split(action);
-        if p.mode.has_rg() {
-            self.rhythm.step(&rg_out, p.f_max_hz, p.policy_dt_s);
-        }
-        self.q_target = p.joint_command.targets(&joint_out, &self.q_target);
-        self.sim.set_q_target(&self.q_target);
+        let q_hat = self.runtime.apply(&p.spec, action);
+        self.sim.set_q_target(q_hat);
         if p.push.enabled && self.sim.time_s() + 1e-9 >= self.next_push_s {
             let s = self.sim.state();
             let lateral = s.base_rot_world * Vector::Y;
@@ -249,7 +234,8 @@ impl Env {
         let g = s.gravity_body;
         let roll = (-g.y).atan2(-g.z);
         let pitch = g.x.clamp(-1.0, 1.0).asin();
-        let rg_stance = self.rhythm.stance_all();
+        let rhythm = self.runtime.rhythm();
+        let rg_stance = rhythm.stance_all();
         let input = RewardInput {
             command: self.command,
             lin_vel_body: s.base_lin_vel_body,
@@ -263,9 +249,9 @@ impl Env {
                 s.foot_contact
             },
             contact: s.foot_contact,
-            rg_freq_hz: p.mode.has_rg().then_some(self.rhythm.freq_hz),
+            rg_freq_hz: p.mode.has_rg().then_some(rhythm.freq_hz),
             q_rad: s.q_rad,
-            q_ref_rad: p.joint_command.q_ref,
+            q_ref_rad: p.spec.joints.q_ref,
             abs_tau_nm: abs_tau,
             qd_rad_s: s.qd_rad_s,
             action,
@@ -290,6 +276,16 @@ impl Env {
     /// Policy steps taken in this episode.
     pub fn episode_steps(&self) -> u32 {
         self.step_in_episode
+    }
+}
+
+/// The reward's weights and coefficients as the step loop uses them (f32).
+pub fn reward_params(cfg: &RewardConfig) -> RewardParams {
+    RewardParams {
+        w: cfg.weights.0.map(|v| v as f32),
+        c: cfg.c.map(|v| v as f32),
+        coef_min: cfg.command_coef_min as f32,
+        foot_height_threshold_m: cfg.foot_height_threshold_m as f32,
     }
 }
 

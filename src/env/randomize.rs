@@ -1,4 +1,4 @@
-//! Table I domain randomisation, drawn at each reset (SPEC.md §4).
+//! Table I domain randomisation, drawn at each reset (docs/spec.md §4).
 
 use rand::Rng;
 

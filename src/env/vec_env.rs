@@ -1,13 +1,13 @@
-//! N environments stepped in parallel with auto-reset (SPEC.md §4).
+//! N environments stepped in parallel with auto-reset (docs/spec.md §4).
 //!
 //! Each environment has its own random stream (the run's seed, stream = its index) and is
 //! stepped by one thread at a time, so a run is the same for any thread count.
 
 use rayon::prelude::*;
 
-use super::reward::NUM_TERMS;
 use super::{Env, EnvParams, StepResult, StepTiming, on_hills};
 use crate::config::{Config, TerrainKind};
+use crate::reward::NUM_TERMS;
 use crate::robot::RobotModel;
 use crate::sim::{Terrain, parallel};
 

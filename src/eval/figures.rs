@@ -14,8 +14,8 @@ use super::plot::{Panel, Series, save_png};
 use super::{EvalSetup, Trace, run_episode_traced};
 use crate::config::{Config, TerrainKind};
 use crate::error::Error;
-use crate::ppo::ActorCritic;
-use crate::ppo::checkpoint::write_atomic;
+use crate::files::write_atomic;
+use crate::policy::Policy;
 use crate::robot::RobotModel;
 
 /// Command grids of the tracking figure (the other two commands 0).
@@ -117,24 +117,24 @@ fn stride_freq(tr: &Trace, has_rg: bool, dt_s: f64) -> f64 {
 
 /// The gait verdict's episode: 10 s on flat ground at v̂x = [`GAIT_VX`], its verdict and
 /// trace (the same for `eval --out` and `eval --sweep`).
-pub fn gait_episode(ac: &ActorCritic, cfg: &Config, model: &RobotModel) -> (GaitReport, Trace) {
+pub fn gait_episode(policy: &Policy, model: &RobotModel) -> (GaitReport, Trace) {
     let gait_setup = EvalSetup {
         episode_s: 10.0,
         ..setup(7)
     };
-    let (_, tr) = run_episode_traced(ac, cfg, model, &gait_setup, [GAIT_VX, 0.0, 0.0], 999);
+    let (_, tr) = run_episode_traced(policy, model, &gait_setup, [GAIT_VX, 0.0, 0.0], 999);
     (gait::classify(&tr.contacts, &tr.foot_height_m), tr)
 }
 
 /// Runs the figure episodes of one policy and writes every per-policy file into `out`.
 pub fn policy_figures(
-    ac: &ActorCritic,
-    cfg: &Config,
+    policy: &Policy,
     model: &RobotModel,
     out: &Path,
     pool: &rayon::ThreadPool,
 ) -> Result<PolicyFigures, Error> {
-    crate::error::create_out_dir(out)?;
+    crate::files::create_out_dir(out)?;
+    let cfg = &policy.config;
     let mut files = Vec::new();
     let axes: [(&'static str, &[f32], usize); 3] = [
         ("vx", &GRID_VX, 0),
@@ -156,7 +156,7 @@ pub fn policy_figures(
             .map(|(i, &(a, c, r))| {
                 let mut cmd = [0.0f32; 3];
                 cmd[axes[a].2] = c;
-                let (_, tr) = run_episode_traced(ac, cfg, model, &st, cmd, i as u64);
+                let (_, tr) = run_episode_traced(policy, model, &st, cmd, i as u64);
                 let k = axes[a].2;
                 let achieved = tr.vel_body.iter().map(|v| v[k] as f64).sum::<f64>()
                     / tr.vel_body.len().max(1) as f64;
@@ -230,7 +230,7 @@ pub fn policy_figures(
     files.push(png);
 
     // Gait verdict (Fig. 3) and foot trajectory (Fig. 2) from a longer episode at 1 m/s.
-    let (g, tr) = gait_episode(ac, cfg, model);
+    let (g, tr) = gait_episode(policy, model);
     let no_phases = Vec::new();
     let phases = if cfg.env.mode.has_rg() {
         &tr.rg_phase
@@ -422,7 +422,7 @@ pub(crate) struct TrackRow {
 pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackRow>), Error> {
     let cfg = Config::load(&dir.join("config.toml"))?;
     let path = dir.join("tracking.csv");
-    let text = crate::error::read_text(&path, "cannot read the run's tracking errors")?;
+    let text = crate::files::read_text(&path, "cannot read the run's tracking errors")?;
     let file = path.display().to_string();
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
@@ -471,7 +471,7 @@ pub fn learning_curves(
     runs: &[PathBuf],
     out: &Path,
 ) -> Result<(Vec<CurvePoint>, Vec<PathBuf>), Error> {
-    crate::error::create_out_dir(out)?;
+    crate::files::create_out_dir(out)?;
     let mut by_mode: BTreeMap<String, Vec<Vec<TrackRow>>> = BTreeMap::new();
     for r in runs {
         let (mode, rows) = read_run(r)?;

@@ -1,19 +1,20 @@
 //! Evaluating a policy: command tracking, falls and the trot score of the deterministic
-//! policy on fixed commands (SPEC.md §6). `ppo::tracking` (the learning-curve measure) and
-//! `rhyloc eval` both run their episodes through [`run_episode`].
+//! policy on fixed commands (docs/spec.md §6). [`tracking`] (the learning-curve measure) and
+//! `rhyloc eval` both run their episodes through [`run_episode`]. Everything here takes a
+//! [`Policy`]: evaluation never needs the trainer.
 
 pub mod figures;
 pub mod gait;
 pub mod plot;
 pub mod sweep_table;
+pub mod tracking;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::config::{Config, TerrainKind};
+use crate::config::TerrainKind;
 use crate::env::{Env, EnvParams};
-use crate::ppo::ActorCritic;
-use crate::ppo::actor_critic::ActScratch;
+use crate::policy::{ActScratch, Policy};
 use crate::robot::{NUM_LEGS, RobotModel};
 use crate::sim::Terrain;
 
@@ -70,26 +71,24 @@ pub struct Trace {
 
 /// Runs one episode of the deterministic policy under `command`.
 pub fn run_episode(
-    ac: &ActorCritic,
-    cfg: &Config,
+    policy: &Policy,
     model: &RobotModel,
     setup: &EvalSetup,
     command: [f32; 3],
     index: u64,
 ) -> EpisodeResult {
-    run_episode_traced(ac, cfg, model, setup, command, index).0
+    run_episode_traced(policy, model, setup, command, index).0
 }
 
 /// [`run_episode`], also returning the [`Trace`] of its scored window.
 pub fn run_episode_traced(
-    ac: &ActorCritic,
-    cfg: &Config,
+    policy: &Policy,
     model: &RobotModel,
     setup: &EvalSetup,
     command: [f32; 3],
     index: u64,
 ) -> (EpisodeResult, Trace) {
-    let mut c = cfg.clone();
+    let mut c = policy.config.clone();
     c.env.noise.enabled = false;
     c.env.randomization.enabled = false;
     c.env.push.enabled = setup.pushes;
@@ -109,7 +108,7 @@ pub fn run_episode_traced(
     let mut tr = Trace::default();
     for t in 0..steps {
         env.observe(&p, &mut obs);
-        let a = ac.act_mean(&obs, &mut s).to_vec();
+        let a = policy.act(&obs, &mut s).to_vec();
         let r = env.step(&p, &a, 1.0);
         let st = env.sim().state();
         if t >= from {
@@ -153,8 +152,7 @@ pub fn run_episode_traced(
 
 /// Runs `commands` in parallel on `pool`, episode i with random stream i.
 pub fn run_episodes(
-    ac: &ActorCritic,
-    cfg: &Config,
+    policy: &Policy,
     model: &RobotModel,
     setup: &EvalSetup,
     commands: &[[f32; 3]],
@@ -164,7 +162,7 @@ pub fn run_episodes(
         commands
             .par_iter()
             .enumerate()
-            .map(|(i, cmd)| run_episode(ac, cfg, model, setup, *cmd, i as u64))
+            .map(|(i, cmd)| run_episode(policy, model, setup, *cmd, i as u64))
             .collect()
     })
 }
@@ -195,8 +193,7 @@ pub struct EvalReport {
 
 /// The tracking evaluation of `rhyloc eval`.
 pub fn evaluate(
-    ac: &ActorCritic,
-    cfg: &Config,
+    policy: &Policy,
     model: &RobotModel,
     setup: &EvalSetup,
     pool: &rayon::ThreadPool,
@@ -206,7 +203,7 @@ pub fn evaluate(
         .map(|&v| [v, 0.0, 0.0])
         .chain(EVAL_WZ.iter().map(|&w| [0.5, 0.0, w]))
         .collect();
-    let r = run_episodes(ac, cfg, model, setup, &commands, pool);
+    let r = run_episodes(policy, model, setup, &commands, pool);
     let k = EVAL_VX.len();
     let mean = |v: &[EpisodeResult], f: fn(&EpisodeResult) -> f64| {
         v.iter().map(f).sum::<f64>() / v.len() as f64

@@ -13,7 +13,8 @@ use super::figures::{gait_episode, read_run};
 use super::plot::{BarSeries, Bars, save_bars_png};
 use super::trot_score;
 use crate::error::Error;
-use crate::ppo::checkpoint::{Checkpoint, write_atomic};
+use crate::files::write_atomic;
+use crate::policy::Policy;
 use crate::robot::RobotModel;
 use crate::sweep::read_manifest;
 
@@ -71,7 +72,7 @@ pub fn sweep_table(
             msg: "the sweep has no jobs".into(),
         });
     }
-    crate::error::create_out_dir(out)?;
+    crate::files::create_out_dir(out)?;
     let rows: Vec<Result<SweepRow, Error>> = pool.install(|| {
         manifest
             .jobs
@@ -94,15 +95,15 @@ pub fn sweep_table(
                 if !ckpt.exists() {
                     return Ok(row);
                 }
-                let ck = Checkpoint::load(&ckpt)?;
+                let policy = Policy::load(&ckpt)?;
                 if let Ok((_, track)) = read_run(&job.run)
                     && let Some(last) = track.last()
                 {
                     row.e_vx = last.e_vx;
                     row.e_wz = last.e_wz;
                 }
-                let (g, tr) = gait_episode(&ck.ac, &ck.config, model);
-                row.iteration = ck.state.iteration;
+                let (g, tr) = gait_episode(&policy, model);
+                row.iteration = policy.iteration;
                 row.verdict = g.verdict.name().into();
                 row.leg = g.leg.map(str::to_string);
                 row.trot_score = trot_score(&tr.contacts);

@@ -9,7 +9,8 @@ pub mod onnx_proto;
 use std::path::{Path, PathBuf};
 
 use crate::error::Error;
-use crate::ppo::checkpoint::{Checkpoint, write_atomic};
+use crate::files::write_atomic;
+use crate::policy::Policy;
 
 /// Parity vectors written beside the model.
 pub const PARITY_VECTORS: usize = 8;
@@ -35,12 +36,17 @@ pub fn parity_path(onnx: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Reads the checkpoint `policy` and writes its actor to `onnx` and the parity vectors to
-/// `onnx` + `.json`, each atomically; nothing is written if the checkpoint is refused.
-pub fn export_onnx(policy: &Path, onnx: &Path) -> Result<ExportSummary, Error> {
-    let ck = Checkpoint::load(policy)?;
-    let bytes = onnx::actor_onnx_bytes(&ck.ac, &ck.config, ck.state.iteration);
-    let parity = onnx::parity_vectors(&ck.ac, PARITY_VECTORS, PARITY_SEED);
+/// Reads the policy file or checkpoint at `path` and exports it ([`export_onnx`]); nothing
+/// is written if it is refused.
+pub fn export_onnx_file(path: &Path, onnx: &Path) -> Result<ExportSummary, Error> {
+    export_onnx(&Policy::load(path)?, onnx)
+}
+
+/// Writes `policy`'s actor to `onnx` and the parity vectors to `onnx` + `.json`, each
+/// atomically.
+pub fn export_onnx(policy: &Policy, onnx: &Path) -> Result<ExportSummary, Error> {
+    let bytes = onnx::actor_onnx_bytes(policy);
+    let parity = onnx::parity_vectors(policy, PARITY_VECTORS, PARITY_SEED);
     let json =
         serde_json::to_vec(&parity).map_err(|e| Error::invalid("parity vectors", e.to_string()))?;
     let parity_file = parity_path(onnx);
@@ -49,9 +55,9 @@ pub fn export_onnx(policy: &Path, onnx: &Path) -> Result<ExportSummary, Error> {
     Ok(ExportSummary {
         onnx: onnx.to_path_buf(),
         parity: parity_file,
-        mode: ck.config.env.mode.name().into(),
-        obs_dim: ck.ac.obs_dim(),
-        act_dim: ck.ac.act_dim(),
+        mode: policy.spec.mode().name().into(),
+        obs_dim: policy.obs_dim(),
+        act_dim: policy.act_dim(),
         opset: onnx::OPSET,
         bytes: bytes.len(),
     })

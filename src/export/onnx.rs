@@ -14,15 +14,16 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::onnx_proto::*;
-use crate::config::Config;
 use crate::nn::Activation;
-use crate::ppo::actor_critic::{ActScratch, ActorCritic};
-use crate::ppo::checkpoint::to_row_major;
+use crate::policy::tensors::to_row_major;
+use crate::policy::{ActScratch, Policy};
 
 pub const OPSET: i64 = 17;
 pub const IR_VERSION: i64 = 8;
 pub const INPUT: &str = "obs";
 pub const OUTPUT: &str = "action";
+/// Prefix of every metadata key.
+pub const META_PREFIX: &str = "rhyloc.";
 /// Name of the dynamic batch dimension of input and output.
 pub const BATCH_DIM: &str = "batch";
 
@@ -95,54 +96,120 @@ fn batch_value(name: &str, width: usize, doc: &str) -> ValueInfoProto {
     }
 }
 
-/// Names of the action entries, in order: RG frequency outputs (if any) then joint outputs.
-pub fn action_names(cfg: &Config) -> Vec<String> {
-    let mut n = Vec::new();
-    if cfg.env.mode.has_rg() {
-        n.extend(
-            crate::robot::LEG_NAMES
-                .iter()
-                .map(|l| format!("rg_freq_{l}")),
-        );
-    }
-    for leg in crate::robot::LEG_NAMES {
-        for role in crate::robot::JOINT_ROLES {
-            n.push(format!("joint_{leg}_{role}"));
-        }
-    }
-    n
+fn list(v: &[f32]) -> String {
+    v.iter().map(f32::to_string).collect::<Vec<_>>().join(",")
 }
 
-/// What the outputs mean, in words, for the model's metadata.
-fn action_meaning(cfg: &Config) -> String {
-    let e = &cfg.env;
-    let dq_max = cfg.sim.speed_limit_rad_s * e.policy_dt_s;
-    let rg = if e.mode.has_rg() {
-        format!(
-            "outputs 0-3: RG frequency f_i = {} * clip((o_i + 1) / 2, 0, 1) Hz, phase += 2*pi*f*{} s (stance while phase < pi); ",
-            e.f_max_hz, e.policy_dt_s
-        )
+/// The model's metadata: everything [`crate::policy::RuntimeSpec`] holds, each number as its own key and
+/// each rule in words, so that a runtime elsewhere can rebuild the observation and apply
+/// the action from the file alone (`docs/policy.md` says the same at more length).
+pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
+    let spec = &policy.spec;
+    let j = &spec.joints;
+    let mode = spec.mode();
+    let clip = policy.normalizer.clip;
+    let targets = if mode.incremental() {
+        "q_hat = clamp(q_hat_prev + dq_max_rad * clip(o_joint, -1, 1), q_lower_rad, q_upper_rad)"
     } else {
-        String::new()
+        "q_hat = clamp(q_ref_rad + pos_scale_rad * clip(o_joint, -1, 1), q_lower_rad, q_upper_rad)"
     };
-    let joints = if e.mode.incremental() {
-        format!("joint targets q_hat += {dq_max:.6} * clip(o, -1, 1) rad per step")
+    let rg = if mode.has_rg() {
+        "f = rg_f_max_hz * clip((o_rg + 1) / 2, 0, 1) Hz per leg; \
+         phase = (phase + 2*pi*f*policy_dt_s) mod 2*pi; the leg is in stance while phase < pi"
     } else {
-        format!(
-            "joint targets q_hat = q_ref + {} * clip(o, -1, 1) rad",
-            e.pos_scale_rad
-        )
+        "none (this mode has no rhythm generator)"
     };
-    format!(
-        "{rg}{joints}; q_hat clamped to the joint limits; PD kp {} kd {}",
-        cfg.sim.kp, cfg.sim.kd
-    )
+    let a = &spec.actuator;
+    let entries: Vec<(&str, String)> = vec![
+        ("mode", mode.name().into()),
+        ("robot", spec.robot.clone()),
+        ("joint_order", spec.joint_names.join(",")),
+        ("obs_order", crate::policy::obs::names(mode).join(",")),
+        ("action_order", mode.action_names().join(",")),
+        (
+            "obs_terms",
+            "cmd_*: commanded vx, vy (m/s) and yaw rate wz (rad/s); lin_vel_*: base linear \
+             velocity in the body frame (x forward, y left, z up; m/s), from the state estimator; \
+             ang_vel_*: body angular velocity (gyro, rad/s); gravity_*: unit gravity direction in \
+             the body frame, R_world_body^T * (0, 0, -1), (0, 0, -1) when level; q_*, qd_*: joint \
+             angles (rad) and rates (rad/s) in joint_order; q_err_* = q_hat - q with q_hat of the \
+             previous period; sin_phase_*, cos_phase_*: sin and cos of each leg's RG phase and \
+             freq_*: its frequency (Hz), both as the previous period left them"
+                .into(),
+        ),
+        (
+            "obs_normalisation",
+            format!(
+                "inside the graph: clip((obs - obs_mean) / obs_std, -{clip}, {clip}); feed raw observations"
+            ),
+        ),
+        (
+            "period",
+            "each policy period: build obs from the command, the sensed state and q_hat and \
+             the RG state of the previous period; run the graph (its output is the action); step \
+             the RG with the RG outputs first, then compute q_hat from the joint outputs; send \
+             q_hat as PD targets until the next period"
+                .into(),
+        ),
+        (
+            "initial_state",
+            "q_hat = q_ref_rad; RG frequencies 0; each leg's phase uniform in [0, 2*pi) \
+             (no gait is built in)"
+                .into(),
+        ),
+        ("rg", rg.into()),
+        ("rg_f_max_hz", spec.rg_f_max_hz.to_string()),
+        ("joint_targets", targets.into()),
+        ("dq_max_rad", j.dq_max_rad.to_string()),
+        ("pos_scale_rad", j.pos_scale_rad.to_string()),
+        ("q_ref_rad", list(&j.q_ref)),
+        ("q_lower_rad", list(&j.q_lower)),
+        ("q_upper_rad", list(&j.q_upper)),
+        ("policy_dt_s", spec.policy_dt_s.to_string()),
+        ("physics_dt_s", spec.physics_dt_s.to_string()),
+        (
+            "actuator",
+            "tau = kp * (q_hat - q) - kd * qd, recomputed every physics_dt_s, clamped to \
+             +-torque_limit_nm; in the direction of motion at most \
+             torque_limit_nm * (1 - |qd| / speed_limit_rad_s)"
+                .into(),
+        ),
+        ("kp_nm_per_rad", a.kp.to_string()),
+        ("kd_nm_s_per_rad", a.kd.to_string()),
+        ("torque_limit_nm", a.torque_limit_nm.to_string()),
+        ("speed_limit_rad_s", a.speed_limit_rad_s.to_string()),
+        (
+            "latency",
+            "the sensed terms (lin_vel, ang_vel, gravity, q, qd) were this old: drawn per \
+             episode in latency_trained_ms during training, latency_evaluated_ms in rhyloc \
+             eval; cmd, q_hat, phases and frequencies are the runtime's own and not delayed"
+                .into(),
+        ),
+        (
+            "latency_trained_ms",
+            format!(
+                "{},{}",
+                spec.latency.trained_ms[0], spec.latency.trained_ms[1]
+            ),
+        ),
+        (
+            "latency_evaluated_ms",
+            spec.latency.evaluated_ms.to_string(),
+        ),
+        ("iteration", policy.iteration.to_string()),
+        ("env_steps", policy.env_steps.to_string()),
+    ];
+    entries
+        .into_iter()
+        .map(|(k, v)| (format!("{META_PREFIX}{k}"), v))
+        .collect()
 }
 
-/// The ONNX model of `ac`'s deterministic actor (mean action) for the run configured by `cfg`.
-pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelProto {
-    let (od, ad) = (ac.obs_dim(), ac.act_dim());
-    let norm = &ac.normalizer;
+/// The ONNX model of the policy's deterministic actor (mean action).
+pub fn actor_model(policy: &Policy) -> ModelProto {
+    let (od, ad) = (policy.obs_dim(), policy.act_dim());
+    let mode = policy.spec.mode();
+    let norm = &policy.normalizer;
     let mean: Vec<f32> = norm.mean.iter().map(|&m| m as f32).collect();
     let std: Vec<f32> = norm
         .var
@@ -179,9 +246,9 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
             vec![],
         ),
     ];
-    let n_layers = ac.actor.layers.len();
+    let n_layers = policy.actor.layers.len();
     let mut x = "obs_norm".to_string();
-    for (k, l) in ac.actor.layers.iter().enumerate() {
+    for (k, l) in policy.actor.layers.iter().enumerate() {
         let (w, b) = (format!("actor.{k}.weight"), format!("actor.{k}.bias"));
         init.push(tensor(&w, &[l.n_out, l.n_in], &to_row_major(l)));
         init.push(tensor(&b, &[l.n_out], &l.b));
@@ -201,7 +268,7 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
         x = y;
         if !last {
             let h = format!("actor.{k}.act");
-            let act = match ac.actor.activation {
+            let act = match policy.actor.activation {
                 Activation::Elu => node("Elu", &h, &[&x], &h, vec![attr_float("alpha", 1.0)]),
                 Activation::Tanh => node("Tanh", &h, &[&x], &h, vec![]),
             };
@@ -209,25 +276,6 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
             x = h;
         }
     }
-    let obs_names = crate::env::obs::names(cfg.env.mode);
-    let meta = [
-        ("rhyloc.mode", cfg.env.mode.name().to_string()),
-        ("rhyloc.obs_order", obs_names.join(",")),
-        ("rhyloc.action_order", action_names(cfg).join(",")),
-        ("rhyloc.action_meaning", action_meaning(cfg)),
-        (
-            "rhyloc.obs_normalisation",
-            format!(
-                "inside the graph: clip((obs - obs_mean) / obs_std, -{clip}, {clip}); feed raw observations"
-            ),
-        ),
-        ("rhyloc.policy_dt_s", cfg.env.policy_dt_s.to_string()),
-        (
-            "rhyloc.q_ref",
-            crate::robot::q_ref().map(|q| q.to_string()).join(","),
-        ),
-        ("rhyloc.iteration", iteration.to_string()),
-    ];
     ModelProto {
         ir_version: IR_VERSION,
         opset_import: vec![OperatorSetIdProto {
@@ -238,11 +286,11 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
         producer_version: env!("CARGO_PKG_VERSION").into(),
         doc_string: format!(
             "rhyloc {} actor: the deterministic policy (Gaussian mean), observation normaliser included",
-            cfg.env.mode.name()
+            mode.name()
         ),
         graph: Some(GraphProto {
             node: nodes,
-            name: format!("rhyloc_{}_actor", cfg.env.mode.name()),
+            name: format!("rhyloc_{}_actor", mode.name()),
             initializer: init,
             input: vec![batch_value(
                 INPUT,
@@ -256,10 +304,10 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
             )],
             ..Default::default()
         }),
-        metadata_props: meta
+        metadata_props: metadata(policy)
             .into_iter()
             .map(|(k, v)| StringStringEntryProto {
-                key: k.into(),
+                key: k,
                 value: v,
             })
             .collect(),
@@ -268,8 +316,8 @@ pub fn actor_model(ac: &ActorCritic, cfg: &Config, iteration: usize) -> ModelPro
 }
 
 /// The serialised model.
-pub fn actor_onnx_bytes(ac: &ActorCritic, cfg: &Config, iteration: usize) -> Vec<u8> {
-    actor_model(ac, cfg, iteration).encode_to_vec()
+pub fn actor_onnx_bytes(policy: &Policy) -> Vec<u8> {
+    actor_model(policy).encode_to_vec()
 }
 
 /// Parity vectors: raw observations and the actions rhyloc's own MLP gives for them.
@@ -283,8 +331,8 @@ pub struct Parity {
 /// N(mean, std²) and, last, a draw with every sixth entry 8 σ out, so the graph's clip at
 /// ±5 σ is exercised (every entry out at once drives the actions to ±20, where f32
 /// rounding alone reaches 1e-5).
-pub fn parity_vectors(ac: &ActorCritic, n: usize, seed: u64) -> Parity {
-    let norm = &ac.normalizer;
+pub fn parity_vectors(policy: &Policy, n: usize, seed: u64) -> Parity {
+    let norm = &policy.normalizer;
     let std: Vec<f64> = norm.var.iter().map(|&v| (v + norm.eps).sqrt()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let obs: Vec<Vec<f32>> = (0..n)
@@ -311,9 +359,6 @@ pub fn parity_vectors(ac: &ActorCritic, n: usize, seed: u64) -> Parity {
         })
         .collect();
     let mut s = ActScratch::default();
-    let action = obs
-        .iter()
-        .map(|o| ac.act_mean(o, &mut s).to_vec())
-        .collect();
+    let action = obs.iter().map(|o| policy.act(o, &mut s).to_vec()).collect();
     Parity { obs, action }
 }

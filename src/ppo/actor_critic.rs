@@ -1,11 +1,13 @@
 //! The networks PPO trains: an actor MLP with a Gaussian head and a critic MLP, both fed
-//! the normalised observation (SPEC.md §5).
+//! the normalised observation (docs/spec.md §5).
 
 use faer::Par;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::config::Config;
 use crate::nn::{Activation, GaussianHead, Mlp, MlpCache, Normalizer};
+use crate::policy::{Policy, RuntimeSpec};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ActorCritic {
@@ -98,6 +100,25 @@ impl ActorCritic {
                 self.head.sample(mean, &eps, a);
             }
             out.log_probs[i] = self.head.log_prob(mean, a);
+        }
+    }
+
+    /// The deployable part: normaliser and actor (copied), with the runtime contract and
+    /// the run's config and counters.
+    pub fn policy(
+        &self,
+        spec: &RuntimeSpec,
+        config: &Config,
+        iteration: usize,
+        env_steps: u64,
+    ) -> Policy {
+        Policy {
+            spec: spec.clone(),
+            normalizer: self.normalizer.clone(),
+            actor: self.actor.clone(),
+            config: config.clone(),
+            iteration,
+            env_steps,
         }
     }
 

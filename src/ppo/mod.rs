@@ -1,11 +1,10 @@
-//! PPO as the paper configures it (SPEC.md §5): networks, rollout storage with GAE,
+//! PPO as the paper configures it (docs/spec.md §5): networks, rollout storage with GAE,
 //! collection from any vectorised environment, the update.
 
 pub mod actor_critic;
 pub mod checkpoint;
 pub mod collect;
 pub mod rollout;
-pub mod tracking;
 pub mod trainer;
 pub mod update;
 

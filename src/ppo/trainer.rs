@@ -10,18 +10,25 @@ use faer::Par;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::checkpoint::{Checkpoint, TrainState, write_atomic};
-use super::tracking::{self, Tracking};
+use super::checkpoint::{Checkpoint, TrainState};
 use super::{ActorCritic, Rollout, collect, update};
 use crate::config::Config;
 use crate::env::curriculum::Curriculum;
 use crate::env::mirror;
-use crate::env::reward::{NUM_TERMS, TERM_NAMES};
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
+use crate::eval::tracking::{self, Tracking};
+use crate::files::write_atomic;
 use crate::nn::{Activation, Adam};
+use crate::policy::{Policy, RuntimeSpec};
+use crate::reward::{NUM_TERMS, TERM_NAMES};
 use crate::robot::RobotModel;
 use crate::sim::parallel;
+
+/// A run's latest checkpoint, in its output folder.
+pub const LAST_CHECKPOINT: &str = "last.safetensors";
+/// The policy of the latest checkpoint, as a policy file, in the run's output folder.
+pub const POLICY_FILE: &str = "policy.safetensors";
 
 /// Where a run starts from.
 pub enum Start {
@@ -208,16 +215,16 @@ fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Resu
 
 /// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
-    train_with(start, opts, model, |_, _, _, _| false)
+    train_with(start, opts, model, |_, _, _| false)
 }
 
-/// [`train`] with `after_iteration` called after every iteration's update; returning true
-/// ends the run there (with a checkpoint), as Ctrl-C does.
+/// [`train`] with `after_iteration` called after every iteration's update with the policy
+/// as it stands; returning true ends the run there (with a checkpoint), as Ctrl-C does.
 pub fn train_with(
     start: Start,
     opts: &TrainOptions,
     model: &RobotModel,
-    mut after_iteration: impl FnMut(&ActorCritic, &Config, &TrainState, &rayon::ThreadPool) -> bool,
+    mut after_iteration: impl FnMut(&Policy, &TrainState, &rayon::ThreadPool) -> bool,
 ) -> Result<TrainSummary, Error> {
     let mut resume_from: Option<PathBuf> = None;
     let mut init_note: Option<String> = None;
@@ -248,7 +255,7 @@ pub fn train_with(
     };
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
-    crate::error::create_out_dir(&out.join("checkpoints"))?;
+    crate::files::create_out_dir(&out.join("checkpoints"))?;
     let metrics = out.join("metrics.csv");
     let tracking_csv = out.join("tracking.csv");
     if resumed {
@@ -271,7 +278,7 @@ pub fn train_with(
         .flatten()
     {
         Some(path) => {
-            let bytes = crate::error::read_bytes(&path, "cannot read environment snapshot")?;
+            let bytes = crate::files::read_bytes(&path, "cannot read environment snapshot")?;
             VecEnv::restore(&cfg, model, &bytes).map_err(|e| Error::Config {
                 file: path.display().to_string(),
                 msg: e,
@@ -288,6 +295,7 @@ pub fn train_with(
         }
     };
     venv.k_c = curriculum.k_c as f32;
+    let spec: RuntimeSpec = venv.params().spec.clone();
     let pool = parallel::pinned_pool(cfg.env.threads);
     let par = Par::rayon(pool.current_num_threads());
     let mirror = (cfg.ppo.mirror_loss_coef > 0.0).then(|| mirror::left_right(cfg.env.mode));
@@ -313,7 +321,7 @@ pub fn train_with(
     };
     let header = metrics_header();
     let mut last_tracking = Tracking::default();
-    let mut last_ckpt = out.join("last.safetensors");
+    let mut last_ckpt = out.join(LAST_CHECKPOINT);
     let mut samples_per_s = 0.0;
     let save = |ac: &ActorCritic,
                 adam: &Adam<f32>,
@@ -329,6 +337,7 @@ pub fn train_with(
         st.normalizer_count = ac.normalizer.count;
         let ck = Checkpoint {
             config: cfg.clone(),
+            spec: spec.clone(),
             ac: ac.clone(),
             adam: adam.clone(),
             state: st,
@@ -337,7 +346,8 @@ pub fn train_with(
             .join("checkpoints")
             .join(format!("iter_{:06}.safetensors", state.iteration));
         ck.save(&path)?;
-        ck.save(&out.join("last.safetensors"))?;
+        ck.save(&out.join(LAST_CHECKPOINT))?;
+        ck.policy().save(&out.join(POLICY_FILE))?;
         Ok(path)
     };
     // The environment snapshot of the latest checkpoint only (they are large).
@@ -401,6 +411,7 @@ pub fn train_with(
         check_finite(it, &stats, &ac, out)?;
         curriculum.advance();
         venv.k_c = curriculum.k_c as f32;
+        let spec: RuntimeSpec = venv.params().spec.clone();
         let collect_s = (t1 - t0).as_secs_f64();
         let update_s = (t2 - t1).as_secs_f64();
         state.iteration = it;
@@ -441,10 +452,11 @@ pub fn train_with(
             .map(|v| format!("{v:.6e}")),
         );
         append(&metrics, &header, &row.join(","))?;
-        let caller_stop = after_iteration(&ac, &cfg, &state, &pool);
+        let policy = ac.policy(&spec, &cfg, state.iteration, state.env_steps);
+        let caller_stop = after_iteration(&policy, &state, &pool);
         let stop = STOP.load(Ordering::SeqCst) || caller_stop;
         if it % cfg.ppo.checkpoint_every == 0 || it == total || stop {
-            last_tracking = tracking::evaluate(&ac, &cfg, model, &pool);
+            last_tracking = tracking::evaluate(&policy, model, &pool);
             append(
                 &tracking_csv,
                 "iteration,env_steps,wall_s,e_vx,e_wz,falls",
@@ -501,7 +513,7 @@ fn nan_error(iteration: usize, what: &str, out: &Path) -> Error {
         format!("iteration {iteration}"),
         format!(
             "{what} is not finite; training stopped, the last good checkpoint is {} (if any)",
-            out.join("last.safetensors").display()
+            out.join(LAST_CHECKPOINT).display()
         ),
     )
 }

@@ -1,85 +1,18 @@
-//! The PPO update (SPEC.md §5, rsl_rl's algorithm): clipped surrogate, clipped value loss,
+//! The PPO update (docs/spec.md §5, rsl_rl's algorithm): clipped surrogate, clipped value loss,
 //! entropy bonus, global gradient-norm clipping, Adam, learning rate adapted to a KL target;
 //! optionally rsl_rl's mirror loss, which pulls the actor towards left–right symmetry.
 
 use faer::Par;
 use rand::Rng;
 use rand::seq::SliceRandom;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::actor_critic::ActorCritic;
 use super::rollout::Rollout;
 use crate::env::mirror::Mirror;
 use crate::nn::{Adam, MlpCache, MlpGrad, global_norm};
 
-/// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PpoConfig {
-    /// Training iterations of a run (Table II: 3000).
-    pub iterations: usize,
-    /// Write a checkpoint and measure tracking errors every this many iterations.
-    pub checkpoint_every: usize,
-    /// Policy steps per environment per iteration (the paper: 32).
-    pub num_steps: usize,
-    pub learning_epochs: usize,
-    pub num_minibatches: usize,
-    pub clip: f64,
-    pub entropy_coef: f64,
-    pub value_coef: f64,
-    pub learning_rate: f64,
-    /// Adapt the learning rate to this KL per minibatch (0 = fixed rate).
-    pub desired_kl: f64,
-    pub max_grad_norm: f64,
-    pub gamma: f64,
-    pub lambda: f64,
-    /// Rewards are multiplied by this before PPO sees them (returns of the paper's reward
-    /// reach several hundred; legged_gym scales by the policy period). Metrics stay unscaled.
-    pub reward_scale: f64,
-    pub hidden: Vec<usize>,
-    /// "elu" or "tanh".
-    pub activation: String,
-    pub init_std: f64,
-    /// Initial std of the 4 RG-frequency outputs when it should differ from `init_std`
-    /// (RG modes only): σ = 1 on o is ±2 Hz of frequency noise at f_max 4 Hz, which
-    /// scrambles the legs' relative phases in every rollout.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub init_std_rg: Option<f64>,
-    /// Weight of the mirror loss mean((μ(M_o s) − M_a μ(s))²), gradient through μ(M_o s)
-    /// only (rsl_rl's symmetry loss; [`crate::env::mirror`]). 0 = off (the paper's PPO).
-    #[serde(skip_serializing_if = "is_zero")]
-    pub mirror_loss_coef: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
-}
-
-impl Default for PpoConfig {
-    fn default() -> Self {
-        PpoConfig {
-            iterations: 3000,
-            checkpoint_every: 50,
-            num_steps: 32,
-            learning_epochs: 5,
-            num_minibatches: 4,
-            clip: 0.2,
-            entropy_coef: 0.0025,
-            value_coef: 1.0,
-            learning_rate: 3.5e-4,
-            desired_kl: 0.015,
-            max_grad_norm: 1.0,
-            gamma: 0.992,
-            lambda: 0.95,
-            reward_scale: 1.0,
-            hidden: vec![256, 256],
-            activation: "elu".into(),
-            init_std: 1.0,
-            init_std_rg: None,
-            mirror_loss_coef: 0.0,
-        }
-    }
-}
+pub use crate::config::PpoConfig;
 
 /// Bounds of the adaptive learning rate (rsl_rl's).
 pub const LR_MIN: f32 = 1e-5;

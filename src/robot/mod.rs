@@ -6,6 +6,16 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod urdf;
 
+/// Where the bundled Mini Cheetah URDF comes from in the source tree (named in messages).
+pub const BUNDLED_URDF_NAME: &str = "assets/mini_cheetah.urdf";
+/// The bundled Mini Cheetah URDF, compiled in.
+pub const BUNDLED_URDF: &str = include_str!("../../assets/mini_cheetah.urdf");
+
+/// The bundled robot.
+pub fn bundled() -> Result<RobotModel, crate::Error> {
+    urdf::parse(BUNDLED_URDF, &format!("{BUNDLED_URDF_NAME} (bundled)"))
+}
+
 /// Number of legs.
 pub const NUM_LEGS: usize = 4;
 /// Revolute joints per leg: ab/ad, hip, knee.
@@ -13,12 +23,12 @@ pub const JOINTS_PER_LEG: usize = 3;
 /// Actuated joints in all.
 pub const NUM_JOINTS: usize = NUM_LEGS * JOINTS_PER_LEG;
 
-/// Leg order used everywhere (SPEC.md §2): front-right, front-left, rear-right, rear-left.
+/// Leg order used everywhere (docs/spec.md §2): front-right, front-left, rear-right, rear-left.
 pub const LEG_NAMES: [&str; NUM_LEGS] = ["FR", "FL", "RR", "RL"];
 /// Joint roles within a leg, in order.
 pub const JOINT_ROLES: [&str; JOINTS_PER_LEG] = ["abad", "hip", "knee"];
 
-/// Standing pose per leg (ab/ad, hip, knee) in rad, SPEC.md §2 (knees pointing backwards).
+/// Standing pose per leg (ab/ad, hip, knee) in rad, docs/spec.md §2 (knees pointing backwards).
 pub const Q_REF_LEG: [f64; JOINTS_PER_LEG] = [0.0, -0.8, 1.6];
 
 /// The standing pose for all 12 joints, legs in [`LEG_NAMES`] order.

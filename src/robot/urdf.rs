@@ -19,7 +19,7 @@ use crate::error::Error;
 /// Reads and checks a URDF file.
 pub fn load(path: &Path) -> Result<RobotModel, Error> {
     let file = path.display().to_string();
-    let text = crate::error::read_text(path, "cannot read URDF")?;
+    let text = crate::files::read_text(path, "cannot read URDF")?;
     parse(&text, &file)
 }
 

@@ -1,4 +1,4 @@
-//! The joint actuator model (SPEC.md §2): explicit PD recomputed every physics step,
+//! The joint actuator model (docs/spec.md §2): explicit PD recomputed every physics step,
 //! τ = Kp (q̂ − q) − Kd q̇, scaled by the motor strength, clamped to ±τ_max, with the torque
 //! available in the direction of motion falling linearly to zero as |q̇| reaches q̇_max
 //! (a DC motor's torque–speed line). Braking torque (against the motion) keeps the full limit.

@@ -1,4 +1,4 @@
-//! One robot in one rapier3d world (SPEC.md §3).
+//! One robot in one rapier3d world (docs/spec.md §3).
 //!
 //! Choices (figures in docs/simulator.md and docs/design.md, "Simulator"):
 //! - **Multibody joints** (reduced coordinates, as MuJoCo, PhysX articulations and

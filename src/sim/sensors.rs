@@ -1,5 +1,5 @@
 //! What the robot's own sensors see (IMU and encoders), recorded every physics step so that
-//! a latency of 16–28 ms (SPEC.md §4, Table I) is a delay line at the physics rate.
+//! a latency of 16–28 ms (docs/spec.md §4, Table I) is a delay line at the physics rate.
 
 use rapier3d::math::Vector;
 

@@ -36,7 +36,9 @@ pub fn checkpoint(cfg: Config, obs_dim: usize) -> Checkpoint {
         adam.step(&mut ac.params_mut(), &g);
     }
     let rng2 = ChaCha8Rng::seed_from_u64(4);
+    let robot = rhyloc::robot::bundled().unwrap();
     Checkpoint {
+        spec: rhyloc::policy::RuntimeSpec::new(&cfg, &robot),
         config: cfg,
         state: TrainState {
             iteration: 7,

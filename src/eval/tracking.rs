@@ -1,10 +1,10 @@
 //! Tracking errors of the deterministic policy on a fixed set of commands, as the paper
-//! measures learning speed (Fig. 4, SPEC.md §6): flat ground, no noise, no pushes, no
+//! measures learning speed (Fig. 4, docs/spec.md §6): flat ground, no noise, no pushes, no
 //! randomisation, the same seeds every time.
 
-use super::actor_critic::ActorCritic;
-use crate::config::{Config, TerrainKind};
-use crate::eval::{EvalSetup, run_episodes};
+use super::{EvalSetup, run_episodes};
+use crate::config::TerrainKind;
+use crate::policy::Policy;
 use crate::robot::RobotModel;
 
 /// Forward-speed commands (m/s) for e_vx, with v̂y = ω̂z = 0.
@@ -26,12 +26,7 @@ pub struct Tracking {
 }
 
 /// Runs the 8 fixed episodes with the policy's mean action.
-pub fn evaluate(
-    ac: &ActorCritic,
-    cfg: &Config,
-    model: &RobotModel,
-    pool: &rayon::ThreadPool,
-) -> Tracking {
+pub fn evaluate(policy: &Policy, model: &RobotModel, pool: &rayon::ThreadPool) -> Tracking {
     let setup = EvalSetup {
         terrain: TerrainKind::Flat,
         pushes: false,
@@ -44,7 +39,7 @@ pub fn evaluate(
         .map(|&v| [v, 0.0, 0.0])
         .chain(WZ_COMMANDS.iter().map(|&w| [0.5, 0.0, w]))
         .collect();
-    let r = run_episodes(ac, cfg, model, &setup, &commands, pool);
+    let r = run_episodes(policy, model, &setup, &commands, pool);
     let k = VX_COMMANDS.len();
     Tracking {
         e_vx: r[..k].iter().map(|e| e.e_vx).sum::<f64>() / k as f64,

@@ -1,32 +1,161 @@
-//! The paper's 15 reward terms (Sec. III-E, SPEC.md §4), one function each, weights from
-//! config. Terms 4–15 are multiplied by the curriculum factor k_c. The paper's "(a b)" is
-//! a − b; c_x = 1/max(|v̂x|, 0.2) and likewise c_y, c_w.
+//! The paper's 15 reward terms (Sec. III-E, docs/spec.md §4), one function each, declared
+//! once in [`TERMS`] (name, default weight, whether the curriculum scales it, function):
+//! the config's weight keys, the CSV columns and the sweep's term numbers all come from it.
+//! Terms 4–15 are multiplied by the curriculum factor k_c. The paper's "(a b)" is a − b;
+//! c_x = 1/max(|v̂x|, 0.2) and likewise c_y, c_w.
 
 use rapier3d::math::Vector;
 
-use crate::config::RewardConfig;
 use crate::robot::{NUM_JOINTS, NUM_LEGS};
 
 pub const NUM_TERMS: usize = 15;
 
-/// Term names in order (CSV columns, logs).
-pub const TERM_NAMES: [&str; NUM_TERMS] = [
-    "forward_velocity",
-    "lateral_velocity",
-    "angular_velocity",
-    "balance",
-    "twist",
-    "foot_slip",
-    "foot_stance",
-    "foot_clear",
-    "foot_z_velocity",
-    "joint_constraints",
-    "joint_torque",
-    "joint_velocity",
-    "action_smooth",
-    "rg_frequency",
-    "rg_phase",
+/// One reward term.
+pub struct Term {
+    /// Its key in `[reward.weights]` and its CSV column (`reward_NAME`).
+    pub name: &'static str,
+    /// The paper's weight (signs included).
+    pub default_weight: f64,
+    /// Multiplied by the curriculum factor k_c.
+    pub curriculum: bool,
+    /// The weighted value for weight w.
+    pub value: fn(f32, &Context) -> f32,
+}
+
+/// What a term's function sees: the step's input and the coefficients derived from it.
+pub struct Context<'a> {
+    pub x: &'a RewardInput<'a>,
+    pub cx: f32,
+    pub cy: f32,
+    pub cw: f32,
+    /// c1..c4 of the mode.
+    pub c: [f32; 4],
+    pub foot_height_threshold_m: f32,
+}
+
+/// The 15 terms in the paper's order.
+pub const TERMS: [Term; NUM_TERMS] = [
+    Term {
+        name: "forward_velocity",
+        default_weight: 2.0,
+        curriculum: false,
+        value: |w, k| forward_velocity(w, k.cx, k.x.lin_vel_body.x, k.x.command[0]),
+    },
+    Term {
+        name: "lateral_velocity",
+        default_weight: 2.0,
+        curriculum: false,
+        value: |w, k| lateral_velocity(w, k.cy, k.x.lin_vel_body.y, k.x.command[1]),
+    },
+    Term {
+        name: "angular_velocity",
+        default_weight: 1.5,
+        curriculum: false,
+        value: |w, k| angular_velocity(w, k.cw, k.x.ang_vel_body.z, k.x.command[2]),
+    },
+    Term {
+        name: "balance",
+        default_weight: 1.3,
+        curriculum: true,
+        value: |w, k| {
+            let (v, om) = (k.x.lin_vel_body, k.x.ang_vel_body);
+            balance(w, k.cx, v.z, om.x, om.y)
+        },
+    },
+    Term {
+        name: "twist",
+        default_weight: -0.6,
+        curriculum: true,
+        value: |w, k| twist(w, k.cx, k.x.roll_pitch),
+    },
+    Term {
+        name: "foot_slip",
+        default_weight: -0.07,
+        curriculum: true,
+        value: |w, k| foot_slip(w, k.cx, &k.x.stance, &k.x.foot_vel_world),
+    },
+    Term {
+        name: "foot_stance",
+        default_weight: 1.0,
+        curriculum: true,
+        value: |w, k| {
+            foot_stance(
+                w,
+                &k.x.stance,
+                &k.x.foot_height_m,
+                k.foot_height_threshold_m,
+            )
+        },
+    },
+    Term {
+        name: "foot_clear",
+        default_weight: 0.7,
+        curriculum: true,
+        value: |w, k| {
+            let thr = k.foot_height_threshold_m;
+            foot_clear(w, k.c[0], &k.x.stance, &k.x.foot_height_m, thr)
+        },
+    },
+    Term {
+        name: "foot_z_velocity",
+        default_weight: -0.03,
+        curriculum: true,
+        value: |w, k| foot_z_velocity(w, k.cx, &k.x.foot_vel_world),
+    },
+    Term {
+        name: "joint_constraints",
+        default_weight: -0.8,
+        curriculum: true,
+        value: |w, k| joint_constraints(w, k.cx, &k.x.q_rad, &k.x.q_ref_rad),
+    },
+    Term {
+        name: "joint_torque",
+        default_weight: -0.0012,
+        curriculum: true,
+        value: |w, k| joint_torque(w, k.c[1], k.cx, &k.x.abs_tau_nm),
+    },
+    Term {
+        name: "joint_velocity",
+        default_weight: -0.0008,
+        curriculum: true,
+        value: |w, k| joint_velocity(w, k.c[2], k.cx, &k.x.qd_rad_s),
+    },
+    Term {
+        name: "action_smooth",
+        default_weight: -0.016,
+        curriculum: true,
+        value: |w, k| action_smooth(w, k.c[3], k.cx, k.x.action, k.x.prev_action),
+    },
+    Term {
+        name: "rg_frequency",
+        default_weight: -0.03,
+        curriculum: true,
+        value: |w, k| {
+            k.x.rg_freq_hz
+                .map_or(0.0, |f| rg_frequency(w, k.cx, &k.x.stance, &f))
+        },
+    },
+    Term {
+        name: "rg_phase",
+        default_weight: 1.0,
+        curriculum: true,
+        value: |w, k| {
+            k.x.rg_freq_hz
+                .map_or(0.0, |_| rg_phase(w, &k.x.stance, &k.x.contact))
+        },
+    },
 ];
+
+/// Term names in order (CSV columns, config keys).
+pub const TERM_NAMES: [&str; NUM_TERMS] = {
+    let mut n = [""; NUM_TERMS];
+    let mut i = 0;
+    while i < NUM_TERMS {
+        n[i] = TERMS[i].name;
+        i += 1;
+    }
+    n
+};
 
 /// Exponent coefficients inside the paper's kernels.
 pub const K_FORWARD: f32 = 3.0;
@@ -69,17 +198,6 @@ pub struct RewardParams {
     pub c: [f32; 4],
     pub coef_min: f32,
     pub foot_height_threshold_m: f32,
-}
-
-impl RewardParams {
-    pub fn new(cfg: &RewardConfig) -> Self {
-        RewardParams {
-            w: cfg.weights.as_array().map(|v| v as f32),
-            c: cfg.c.map(|v| v as f32),
-            coef_min: cfg.command_coef_min as f32,
-            foot_height_threshold_m: cfg.foot_height_threshold_m as f32,
-        }
-    }
 }
 
 /// 1 / max(|x|, min).
@@ -184,37 +302,20 @@ pub fn rg_phase(w: f32, rg_stance: &[bool; NUM_LEGS], contact: &[bool; NUM_LEGS]
         .count() as f32
 }
 
-/// All 15 terms, weighted, with terms 4–15 multiplied by `k_c`.
+/// All 15 terms, weighted, the curriculum's multiplied by `k_c`.
 pub fn terms(p: &RewardParams, x: &RewardInput, k_c: f32) -> [f32; NUM_TERMS] {
     let [vx_cmd, vy_cmd, wz_cmd] = x.command;
-    let cx = command_coef(vx_cmd, p.coef_min);
-    let cy = command_coef(vy_cmd, p.coef_min);
-    let cw = command_coef(wz_cmd, p.coef_min);
-    let [c1, c2, c3, c4] = p.c;
-    let thr = p.foot_height_threshold_m;
-    let w = &p.w;
-    let (v, om) = (x.lin_vel_body, x.ang_vel_body);
-    let mut t = [
-        forward_velocity(w[0], cx, v.x, vx_cmd),
-        lateral_velocity(w[1], cy, v.y, vy_cmd),
-        angular_velocity(w[2], cw, om.z, wz_cmd),
-        balance(w[3], cx, v.z, om.x, om.y),
-        twist(w[4], cx, x.roll_pitch),
-        foot_slip(w[5], cx, &x.stance, &x.foot_vel_world),
-        foot_stance(w[6], &x.stance, &x.foot_height_m, thr),
-        foot_clear(w[7], c1, &x.stance, &x.foot_height_m, thr),
-        foot_z_velocity(w[8], cx, &x.foot_vel_world),
-        joint_constraints(w[9], cx, &x.q_rad, &x.q_ref_rad),
-        joint_torque(w[10], c2, cx, &x.abs_tau_nm),
-        joint_velocity(w[11], c3, cx, &x.qd_rad_s),
-        action_smooth(w[12], c4, cx, x.action, x.prev_action),
-        x.rg_freq_hz
-            .map_or(0.0, |f| rg_frequency(w[13], cx, &x.stance, &f)),
-        x.rg_freq_hz
-            .map_or(0.0, |_| rg_phase(w[14], &x.stance, &x.contact)),
-    ];
-    for v in t.iter_mut().skip(3) {
-        *v *= k_c;
-    }
-    t
+    let k = Context {
+        x,
+        cx: command_coef(vx_cmd, p.coef_min),
+        cy: command_coef(vy_cmd, p.coef_min),
+        cw: command_coef(wz_cmd, p.coef_min),
+        c: p.c,
+        foot_height_threshold_m: p.foot_height_threshold_m,
+    };
+    std::array::from_fn(|i| {
+        let t = &TERMS[i];
+        let v = (t.value)(p.w[i], &k);
+        if t.curriculum { v * k_c } else { v }
+    })
 }

@@ -1,14 +1,13 @@
-//! The observation (paper Sec. III-B, SPEC.md §4): 60 values with the RG, 48 without, in
+//! The observation (paper Sec. III-B, docs/spec.md §4): 60 values with the RG, 48 without, in
 //! this order: command 3, base linear velocity (body) 3, base angular velocity (body) 3,
 //! gravity direction (IMU frame) 3, q 12, q̇ 12, q_e = q̂ − q 12, (sin φ, cos φ) per leg 8,
 //! RG frequencies 4. Built from an [`ObsState`], which training fills from the simulator's
-//! delayed, noisy sensors and deployment from its state estimator: the same code for both.
+//! delayed, noisy sensors and deployment from its state estimator: the same code for both
+//! ([`super::runtime::PolicyRuntime::observe`]).
 
-use rand::Rng;
 use rapier3d::math::Vector;
 
 use crate::action::ActionMode;
-use crate::config::NoiseConfig;
 use crate::rhythm::Rhythm;
 use crate::robot::{NUM_JOINTS, NUM_LEGS};
 use crate::sim::SensorFrame;
@@ -103,33 +102,5 @@ pub fn build(
             put(cos);
         }
         rhythm.freq_hz.iter().for_each(|&v| put(v));
-    }
-}
-
-fn jitter(rng: &mut impl Rng, amplitude: f64) -> f32 {
-    if amplitude > 0.0 {
-        rng.random_range(-amplitude..=amplitude) as f32
-    } else {
-        0.0
-    }
-}
-
-/// Adds uniform noise of ±the configured amplitude to every sensed value (Table I).
-pub fn add_noise(s: &mut ObsState, cfg: &NoiseConfig, rng: &mut impl Rng) {
-    if !cfg.enabled {
-        return;
-    }
-    for (v, a) in [
-        (&mut s.lin_vel_body, cfg.lin_vel),
-        (&mut s.ang_vel_body, cfg.ang_vel),
-        (&mut s.gravity_body, cfg.gravity),
-    ] {
-        *v += Vector::new(jitter(rng, a), jitter(rng, a), jitter(rng, a));
-    }
-    for q in s.q_rad.iter_mut() {
-        *q += jitter(rng, cfg.q);
-    }
-    for qd in s.qd_rad_s.iter_mut() {
-        *qd += jitter(rng, cfg.qd);
     }
 }

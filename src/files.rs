@@ -1,0 +1,50 @@
+//! Reading and writing files: every failure names the file and what it was for; every
+//! output is written atomically (a temporary file in the same folder, then a rename), so a
+//! crash never leaves half a file and a good file is never replaced by a bad one.
+
+use std::path::Path;
+
+use crate::error::Error;
+
+/// Reads a whole file; a failure names the file and `what` it was for.
+pub fn read_bytes(path: &Path, what: &str) -> Result<Vec<u8>, Error> {
+    std::fs::read(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: what.into(),
+        source: e,
+    })
+}
+
+/// Creates an output folder (and its parents); a failure names it.
+pub fn create_out_dir(path: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: "cannot create the output folder".into(),
+        source: e,
+    })
+}
+
+/// [`read_bytes`] for text.
+pub fn read_text(path: &Path, what: &str) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        what: what.into(),
+        source: e,
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write;
+    let file = path.display().to_string();
+    let io = |what: &str, e: std::io::Error| Error::Io {
+        path: file.clone(),
+        what: what.into(),
+        source: e,
+    };
+    let tmp = path.with_extension("tmp");
+    let mut f = std::fs::File::create(&tmp).map_err(|e| io("cannot create", e))?;
+    f.write_all(bytes).map_err(|e| io("cannot write", e))?;
+    f.sync_all().map_err(|e| io("cannot flush", e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io("cannot rename into place", e))
+}

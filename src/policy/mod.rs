@@ -1,0 +1,211 @@
+//! The trained policy as a deployable unit: the observation normaliser, the actor (its
+//! mean is the action) and the [`RuntimeSpec`] that says how to feed and read it, with the
+//! configuration it was trained under. Saved as its own small safetensors file; every
+//! checkpoint contains one. Evaluation, deployment and export depend on this module only.
+//!
+//! - [`spec`]: the runtime contract (action layout, RG map, limits, gains, periods, latency)
+//! - [`obs`]: the observation layout and its assembly
+//! - [`runtime`]: the state carried between periods (rhythm, q̂), observe and apply
+//! - [`tensors`]: the safetensors reading and writing shared with checkpoints
+//! - [`legacy`]: reading the policy out of first-format checkpoints
+
+pub mod legacy;
+pub mod obs;
+pub mod runtime;
+pub mod spec;
+pub mod tensors;
+
+use std::path::Path;
+
+use faer::Par;
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::error::Error;
+use crate::nn::{Activation, Mlp, MlpCache, Normalizer};
+pub use runtime::PolicyRuntime;
+pub use spec::RuntimeSpec;
+use tensors::{TensorReader, TensorWriter};
+
+/// Format of a policy file.
+pub const FORMAT: &str = "rhyloc-policy-1";
+/// Format of a checkpoint (`ppo::checkpoint`), whose header holds a [`PolicyHeader`] at
+/// `policy`. Named here so that reading a policy never needs the trainer.
+pub const CHECKPOINT_FORMAT: &str = "rhyloc-checkpoint-2";
+
+/// A policy: normaliser, actor and runtime contract, and where it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Policy {
+    pub spec: RuntimeSpec,
+    pub normalizer: Normalizer,
+    pub actor: Mlp<f32>,
+    /// The training run's configuration (evaluation rebuilds its simulator from it).
+    pub config: Config,
+    /// Training iterations and environment steps behind it.
+    pub iteration: usize,
+    pub env_steps: u64,
+}
+
+/// Buffers reused by [`Policy::act`].
+#[derive(Default)]
+pub struct ActScratch {
+    obs_norm: Vec<f32>,
+    cache: MlpCache<f32>,
+}
+
+/// A policy's JSON header (in a policy file, and as `policy` in a checkpoint's).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyHeader {
+    pub format: String,
+    pub spec: RuntimeSpec,
+    pub activation: String,
+    pub hidden: Vec<usize>,
+    pub obs_dim: usize,
+    pub act_dim: usize,
+    pub normalizer_eps: f64,
+    pub normalizer_clip: f64,
+    pub normalizer_count: f64,
+    pub iteration: usize,
+    pub env_steps: u64,
+    /// The training run's configuration as TOML.
+    pub config: String,
+}
+
+impl Policy {
+    /// The actor's mean action for one raw observation.
+    pub fn act<'a>(&self, obs: &[f32], s: &'a mut ActScratch) -> &'a [f32] {
+        s.obs_norm.resize(self.actor.n_in(), 0.0);
+        self.normalizer.apply(obs, &mut s.obs_norm);
+        self.actor.forward(&s.obs_norm, 1, &mut s.cache, Par::Seq);
+        &s.cache.out
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.actor.n_in()
+    }
+
+    pub fn act_dim(&self) -> usize {
+        self.actor.n_out()
+    }
+
+    pub fn header(&self) -> Result<PolicyHeader, Error> {
+        let n = &self.normalizer;
+        Ok(PolicyHeader {
+            format: FORMAT.into(),
+            spec: self.spec.clone(),
+            activation: self.actor.activation.name().into(),
+            hidden: self.actor.sizes()[1..self.actor.layers.len()].to_vec(),
+            obs_dim: self.obs_dim(),
+            act_dim: self.act_dim(),
+            normalizer_eps: n.eps,
+            normalizer_clip: n.clip,
+            normalizer_count: n.count,
+            iteration: self.iteration,
+            env_steps: self.env_steps,
+            config: toml::to_string(&self.config)
+                .map_err(|e| Error::invalid("policy config", e.to_string()))?,
+        })
+    }
+
+    /// Adds the policy's tensors (`actor.K.*`, `obs_norm.mean`, `obs_norm.var`).
+    pub fn write_tensors(&self, t: &mut TensorWriter) {
+        t.mlp("actor", &self.actor);
+        let n = &self.normalizer;
+        t.f64s("obs_norm.mean", vec![n.dim()], &n.mean);
+        t.f64s("obs_norm.var", vec![n.dim()], &n.var);
+    }
+
+    pub fn to_bytes(&self) -> Result<Vec<u8>, Error> {
+        let mut t = TensorWriter::default();
+        self.write_tensors(&mut t);
+        t.serialize(&self.header()?)
+    }
+
+    /// Writes atomically (a temporary file, then a rename).
+    pub fn save(&self, path: &Path) -> Result<(), Error> {
+        crate::files::write_atomic(path, &self.to_bytes()?)
+    }
+
+    /// Reads a policy file, or the policy inside a checkpoint.
+    pub fn load(path: &Path) -> Result<Policy, Error> {
+        let bytes = crate::files::read_bytes(path, "cannot read policy")?;
+        Policy::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Policy, Error> {
+        let mut r = TensorReader::parse(bytes, file)?;
+        let header: PolicyHeader = match r.format() {
+            FORMAT => r.header_as("")?,
+            CHECKPOINT_FORMAT => r.header_as("/policy")?,
+            legacy::CHECKPOINT_FORMAT_V1 => legacy::policy_header(&r)?,
+            other => {
+                return Err(r.error(format!(
+                    "format '{other}' is neither a policy ({FORMAT}) nor a checkpoint \
+                     ({CHECKPOINT_FORMAT})"
+                )));
+            }
+        };
+        Policy::from_header(header, &mut r)
+    }
+
+    /// The policy described by `h`, its tensors read from `r` and checked against it.
+    pub fn from_header(h: PolicyHeader, r: &mut TensorReader) -> Result<Policy, Error> {
+        let config = Config::parse(&h.config, &format!("{} (stored config)", r.file))?;
+        let activation = Activation::from_name(&h.activation).ok_or_else(|| {
+            r.error(format!(
+                "activation '{}' is not one of {}",
+                h.activation,
+                Activation::allowed_names()
+            ))
+        })?;
+        let mode = h.spec.mode();
+        // The header's description of the network must agree with itself and the config.
+        let described = (mode, activation.name(), h.obs_dim, h.act_dim, &h.hidden);
+        let derived = (
+            config.env.mode,
+            config.ppo.activation.as_str(),
+            mode.obs_dim(),
+            mode.act_dim(),
+            &config.ppo.hidden,
+        );
+        if described != derived {
+            return Err(r.error(format!(
+                "header says mode {}, activation {}, obs_dim {}, act_dim {}, hidden {:?}, but \
+                 its mode and stored config give mode {}, activation {}, obs_dim {}, act_dim \
+                 {}, hidden {:?}",
+                described.0.name(),
+                described.1,
+                described.2,
+                described.3,
+                described.4,
+                derived.0.name(),
+                derived.1,
+                derived.2,
+                derived.3,
+                derived.4
+            )));
+        }
+        r.described_as = format!("mode {} with hidden {:?}", mode.name(), h.hidden);
+        let (od, ad) = (h.obs_dim, h.act_dim);
+        let mut sizes = vec![od];
+        sizes.extend(&h.hidden);
+        sizes.push(ad);
+        let actor = r.mlp("actor", &sizes, activation)?;
+        let normalizer = Normalizer {
+            mean: r.f64s("obs_norm.mean", &[od])?,
+            var: r.f64s("obs_norm.var", &[od])?,
+            count: h.normalizer_count,
+            eps: h.normalizer_eps,
+            clip: h.normalizer_clip,
+        };
+        Ok(Policy {
+            spec: h.spec,
+            normalizer,
+            actor,
+            config,
+            iteration: h.iteration,
+            env_steps: h.env_steps,
+        })
+    }
+}

@@ -1,0 +1,73 @@
+//! The state a running policy carries between control periods and the two things it does
+//! each period, shared by the training environment and the deploy loop:
+//!
+//! 1. [`PolicyRuntime::observe`]: command, sensed (or estimated) state, q̂ and the rhythm
+//!    → the observation;
+//! 2. [`PolicyRuntime::apply`]: the action → the rhythm steps first (Eq. 4), then the joint
+//!    targets (Eqs. 2–3, clamped to the joint limits).
+//!
+//! Initial state ([`PolicyRuntime::new`]): q̂ = q_ref, RG frequencies 0, each leg's phase
+//! uniform in [0, 2π) (no gait baked in); without an RG the phases stay 0.
+
+use rand::Rng;
+
+use super::obs::{self, ObsState};
+use super::spec::RuntimeSpec;
+use crate::rhythm::Rhythm;
+use crate::robot::NUM_JOINTS;
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PolicyRuntime {
+    rhythm: Rhythm,
+    /// q̂: the joint targets (rad) of the last period.
+    q_hat: [f32; NUM_JOINTS],
+}
+
+impl PolicyRuntime {
+    /// The initial state, phases drawn from `rng` in the RG modes.
+    pub fn new(spec: &RuntimeSpec, rng: &mut impl Rng) -> Self {
+        let mut r = PolicyRuntime::from_state(Rhythm::default(), spec.joints.q_ref);
+        r.reset(spec, rng);
+        r
+    }
+
+    /// A runtime in a given state (a test, or a driver resuming).
+    pub fn from_state(rhythm: Rhythm, q_hat: [f32; NUM_JOINTS]) -> Self {
+        PolicyRuntime { rhythm, q_hat }
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self, spec: &RuntimeSpec, rng: &mut impl Rng) {
+        self.q_hat = spec.joints.q_ref;
+        self.rhythm = if spec.mode().has_rg() {
+            Rhythm::random(rng)
+        } else {
+            Rhythm::default()
+        };
+    }
+
+    pub fn rhythm(&self) -> &Rhythm {
+        &self.rhythm
+    }
+
+    pub fn q_hat(&self) -> &[f32; NUM_JOINTS] {
+        &self.q_hat
+    }
+
+    /// Writes the observation (length `spec.obs_dim()`) for `command` (v̂x, v̂y in m/s,
+    /// ω̂z in rad/s) and the sensed state `s`.
+    pub fn observe(&self, spec: &RuntimeSpec, command: &[f32; 3], s: &ObsState, out: &mut [f32]) {
+        obs::build(spec.mode(), command, s, &self.q_hat, &self.rhythm, out);
+    }
+
+    /// Applies one action: steps the rhythm, then the joint targets; returns q̂ (rad).
+    pub fn apply(&mut self, spec: &RuntimeSpec, action: &[f32]) -> &[f32; NUM_JOINTS] {
+        let (rg_out, joint_out) = spec.mode().split(action);
+        if spec.mode().has_rg() {
+            self.rhythm
+                .step(&rg_out, spec.rg_f_max_hz, spec.policy_dt_s as f32);
+        }
+        self.q_hat = spec.joints.targets(&joint_out, &self.q_hat);
+        &self.q_hat
+    }
+}

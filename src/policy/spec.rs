@@ -1,0 +1,128 @@
+//! What a runtime needs besides the network to run a policy: the action layout and how it
+//! becomes joint targets, the rhythm generator's frequency map, the robot's reference pose
+//! and limits, the actuator it was trained with, the periods, and the sensor latency it saw.
+//! Stored in every policy file and checkpoint, and written into the ONNX metadata.
+//! `docs/policy.md` states the same contract in words.
+
+use serde::{Deserialize, Serialize};
+
+use crate::action::{ActionMode, JointCommand};
+use crate::config::Config;
+use crate::robot::{self, JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel};
+use crate::sim::Actuator;
+
+/// The sensor latency a policy was trained and evaluated with (ms). It applies to the
+/// sensed terms of the observation only (velocities, gravity, q, q̇), not to the command,
+/// q̂ or the rhythm, which the runtime itself holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatencySpec {
+    /// Range drawn per training episode (Table I), or both ends equal when randomisation
+    /// was off.
+    pub trained_ms: [f64; 2],
+    /// What `rhyloc eval` uses (the middle of the range).
+    pub evaluated_ms: f64,
+}
+
+/// The runtime contract of one policy (see the module doc).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuntimeSpec {
+    /// The robot's name in its URDF.
+    pub robot: String,
+    /// Joint order of every 12-vector: legs FR, FL, RR, RL × (abad, hip, knee).
+    pub joint_names: Vec<String>,
+    /// Action layout, how outputs become targets, q_ref and the joint limits (rad).
+    pub joints: JointCommand,
+    /// f = f_max · clip((o + 1)/2, 0, 1) for each RG output o (Hz); unused without RG.
+    pub rg_f_max_hz: f32,
+    pub policy_dt_s: f64,
+    pub physics_dt_s: f64,
+    /// The PD and motor model of training: τ = kp (q̂ − q) − kd q̇, clamped to ±τ_max and
+    /// to the torque–speed line in the direction of motion.
+    pub actuator: Actuator,
+    pub latency: LatencySpec,
+}
+
+/// `FR_abad`, … in joint order.
+pub fn joint_names() -> Vec<String> {
+    (0..NUM_JOINTS)
+        .map(|j| {
+            format!(
+                "{}_{}",
+                LEG_NAMES[j / JOINTS_PER_LEG],
+                JOINT_ROLES[j % JOINTS_PER_LEG]
+            )
+        })
+        .collect()
+}
+
+impl RuntimeSpec {
+    /// The contract of a policy trained with `cfg` on `model`.
+    pub fn new(cfg: &Config, model: &RobotModel) -> Self {
+        let e = &cfg.env;
+        let (lo, hi) = model.joint_limits();
+        let lat = &e.randomization.latency_ms;
+        RuntimeSpec {
+            robot: model.name.clone(),
+            joint_names: joint_names(),
+            joints: JointCommand {
+                mode: e.mode,
+                pos_scale_rad: e.pos_scale_rad as f32,
+                // Eq. 3: Δq_max = q̇_max·T.
+                dq_max_rad: (cfg.sim.speed_limit_rad_s * e.policy_dt_s) as f32,
+                q_ref: robot::q_ref().map(|v| v as f32),
+                q_lower: lo.map(|v| v as f32),
+                q_upper: hi.map(|v| v as f32),
+            },
+            rg_f_max_hz: e.f_max_hz as f32,
+            policy_dt_s: e.policy_dt_s,
+            physics_dt_s: cfg.sim.dt_s,
+            actuator: Actuator {
+                kp: cfg.sim.kp as f32,
+                kd: cfg.sim.kd as f32,
+                torque_limit_nm: cfg.sim.torque_limit_nm as f32,
+                speed_limit_rad_s: cfg.sim.speed_limit_rad_s as f32,
+            },
+            latency: LatencySpec {
+                trained_ms: if e.randomization.enabled {
+                    *lat
+                } else {
+                    [0.5 * (lat[0] + lat[1]); 2]
+                },
+                evaluated_ms: 0.5 * (lat[0] + lat[1]),
+            },
+        }
+    }
+
+    pub fn mode(&self) -> ActionMode {
+        self.joints.mode
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.mode().obs_dim()
+    }
+
+    pub fn act_dim(&self) -> usize {
+        self.mode().act_dim()
+    }
+
+    /// Why this policy cannot run on `model` (another robot's joint limits or joint
+    /// count), if it cannot.
+    pub fn mismatch(&self, model: &RobotModel) -> Option<String> {
+        let (lo, hi) = model.joint_limits();
+        let (lo, hi) = (lo.map(|v| v as f32), hi.map(|v| v as f32));
+        (lo != self.joints.q_lower || hi != self.joints.q_upper).then(|| {
+            format!(
+                "trained on robot '{}' with joint limits {:?} .. {:?}, but {} ('{}') has {:?} .. {:?}",
+                self.robot,
+                self.joints.q_lower,
+                self.joints.q_upper,
+                model.source,
+                model.name,
+                lo,
+                hi
+            )
+        })
+    }
+}
