@@ -237,3 +237,9 @@ pub fn run(model: &RobotModel, full: &Config) -> BenchReport {
         policy_infer_us,
     }
 }
+
+impl crate::report::Report for BenchReport {
+    fn text(&self) -> String {
+        crate::report::field_lines(self)
+    }
+}

@@ -2,32 +2,28 @@
 //! wall time at which the walking criterion is first met.
 //!
 //! Criterion, evaluated every `EVAL_EVERY_S` of training wall time with the deterministic
-//! policy: 8 episodes of 5 s on flat ground, v̂x cycling through 0.5, 1.0, 1.5 m/s,
-//! v̂y = ω̂z = 0, no noise, randomisation or pushes; e_vx = mean |vx − v̂x| over the last 4 s
-//! of each episode ≤ 0.15 m/s for the episodes together, and no falls, in two evaluations
-//! in a row.
+//! policy ([`Protocol::walking_criterion`]): 8 episodes of 5 s on flat ground, v̂x cycling
+//! through 0.5, 1.0, 1.5 m/s, v̂y = ω̂z = 0, no noise, randomisation or pushes; e_vx = mean
+//! |vx − v̂x| over the last 4 s of each episode ≤ 0.15 m/s for the episodes together, and
+//! no falls, in two evaluations in a row.
 //!
-//! The done-when asks more of the same evaluations, and that is reported as well:
+//! A stricter criterion with the gait is reported from the same evaluations:
 //! e_vx ≤ 0.15 m/s at each command on its own and a trot score ≥ [`TROT_MIN`] at 1 m/s
 //! (the mean over the 1 m/s episodes' scored windows), again twice in a row. Training goes
 //! on until both are met or the budget runs out.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use serde::Serialize;
 
-use crate::config::{Config, TerrainKind};
+use crate::config::Config;
 use crate::error::Error;
-use crate::eval::{EvalSetup, run_episodes};
+use crate::eval::protocol::{Protocol, WALK_VX};
+use crate::files::round_to;
 use crate::ppo::trainer::{Start, TrainOptions, train_with};
 use crate::robot::RobotModel;
 
 pub const EVAL_EVERY_S: f64 = 120.0;
-pub const EPISODES: usize = 8;
-pub const COMMANDS_MPS: [f32; 3] = [0.5, 1.0, 1.5];
-pub const EPISODE_S: f64 = 5.0;
-pub const SCORED_LAST_S: f64 = 4.0;
 pub const THRESHOLD_MPS: f64 = 0.15;
 /// Evaluations in a row that must pass.
 pub const IN_A_ROW: usize = 2;
@@ -72,9 +68,35 @@ pub struct WalkEval {
     pub gait_passed: bool,
 }
 
+/// The curve's file in the output folder.
+pub const CURVE_FILE: &str = "walk_curve.csv";
+
+/// One row of `walk_curve.csv`: one evaluation of the criterion.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct CurveRow {
+    pub iteration: usize,
+    pub env_steps: u64,
+    pub wall_s: f64,
+    pub e_vx: f64,
+    /// e_vx at each of [`WALK_VX`] (m/s; the names follow it, a test checks).
+    #[serde(rename = "e_vx_0.5")]
+    pub e_vx_0_5: f64,
+    #[serde(rename = "e_vx_1.0")]
+    pub e_vx_1_0: f64,
+    #[serde(rename = "e_vx_1.5")]
+    pub e_vx_1_5: f64,
+    pub falls: usize,
+    #[serde(rename = "trot_score_1.0")]
+    pub trot_score: f64,
+    pub passed: bool,
+    pub gait_passed: bool,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct WalkReport {
     pub seed: u64,
+    /// The training wall-time budget (s).
+    pub budget_s: f64,
     /// Training wall time (s) at the first of the passing evaluations in a row, if met.
     pub met_at_wall_s: Option<f64>,
     pub met_at_env_steps: Option<u64>,
@@ -90,7 +112,7 @@ pub struct WalkReport {
 pub struct Measured {
     /// Mean e_vx over all episodes (m/s).
     pub e_vx: f64,
-    /// e_vx per command, in [`COMMANDS_MPS`] order (m/s).
+    /// e_vx per command, in [`WALK_VX`] order (m/s).
     pub e_vx_per_command: [f64; 3],
     pub falls: usize,
     /// Mean trot score of the [`TROT_COMMAND_MPS`] episodes.
@@ -115,23 +137,13 @@ pub fn criterion(
     model: &RobotModel,
     pool: &rayon::ThreadPool,
 ) -> Measured {
-    let setup = EvalSetup {
-        terrain: TerrainKind::Flat,
-        pushes: false,
-        episode_s: EPISODE_S,
-        score_from_s: EPISODE_S - SCORED_LAST_S,
-        seed: 777,
-    };
-    let commands: Vec<[f32; 3]> = (0..EPISODES)
-        .map(|i| [COMMANDS_MPS[i % COMMANDS_MPS.len()], 0.0, 0.0])
-        .collect();
-    let r = run_episodes(policy, model, &setup, &commands, pool);
-    // Per command (episode i ran COMMANDS_MPS[i % 3]): mean e_vx and mean trot score.
+    let r = Protocol::walking_criterion().run(policy, model, pool);
+    // Per command (episode i ran WALK_VX[i % 3]): mean e_vx and mean trot score.
     let mut per = [0.0f64; 3];
     let mut trot = [0.0f64; 3];
     let mut count = [0usize; 3];
     for (i, e) in r.iter().enumerate() {
-        let k = i % COMMANDS_MPS.len();
+        let k = i % WALK_VX.len();
         per[k] += e.e_vx;
         trot[k] += e.trot_score;
         count[k] += 1;
@@ -140,10 +152,10 @@ pub fn criterion(
         per[k] /= count[k].max(1) as f64;
         trot[k] /= count[k].max(1) as f64;
     }
-    let trot_k = COMMANDS_MPS
+    let trot_k = WALK_VX
         .iter()
         .position(|&c| c == TROT_COMMAND_MPS)
-        .expect("TROT_COMMAND_MPS is one of COMMANDS_MPS");
+        .expect("TROT_COMMAND_MPS is one of WALK_VX");
     Measured {
         e_vx: r.iter().map(|e| e.e_vx).sum::<f64>() / r.len() as f64,
         e_vx_per_command: per,
@@ -162,17 +174,15 @@ pub fn run(
     model: &RobotModel,
 ) -> Result<WalkReport, Error> {
     crate::files::create_out_dir(&out)?;
-    let curve = out.join("walk_curve.csv");
-    let mut f = std::fs::File::create(&curve).map_err(|e| Error::Io {
-        path: curve.display().to_string(),
-        what: "cannot create".into(),
-        source: e,
-    })?;
-    writeln!(
-        f,
-        "iteration,env_steps,wall_s,e_vx,e_vx_0.5,e_vx_1.0,e_vx_1.5,falls,trot_score_1.0,passed,gait_passed"
-    )
-    .ok();
+    let curve = out.join(CURVE_FILE);
+    if curve.exists() {
+        std::fs::remove_file(&curve).map_err(|e| Error::Io {
+            path: curve.display().to_string(),
+            what: "cannot replace".into(),
+            source: e,
+        })?;
+    }
+    let mut write_err: Option<Error> = None;
     let opts = TrainOptions {
         out_dir: out.clone(),
         iterations: Some(usize::MAX / 2),
@@ -197,12 +207,23 @@ pub fn run(
             walk.push(passed, (st.wall_s, st.env_steps));
             gait.push(gait_passed, (st.wall_s, st.env_steps));
             let (e_vx, per, falls, trot) = (m.e_vx, m.e_vx_per_command, m.falls, m.trot_score);
-            writeln!(
-                f,
-                "{},{},{:.1},{e_vx:.4},{:.4},{:.4},{:.4},{falls},{trot:.3},{passed},{gait_passed}",
-                st.iteration, st.env_steps, st.wall_s, per[0], per[1], per[2]
-            )
-            .ok();
+            let row = CurveRow {
+                iteration: st.iteration,
+                env_steps: st.env_steps,
+                wall_s: round_to(st.wall_s, 1),
+                e_vx: round_to(e_vx, 4),
+                e_vx_0_5: round_to(per[0], 4),
+                e_vx_1_0: round_to(per[1], 4),
+                e_vx_1_5: round_to(per[2], 4),
+                falls,
+                trot_score: round_to(trot, 3),
+                passed,
+                gait_passed,
+            };
+            if let Err(e) = crate::files::append_csv(&curve, &row) {
+                write_err.get_or_insert(e);
+                return true;
+            }
             eprintln!(
                 "rhyloc bench-walk: {:.0} s, iteration {}: e_vx {e_vx:.3} m/s ({:.3} / {:.3} / {:.3}), falls {falls}, trot {trot:.2}{}",
                 st.wall_s,
@@ -228,8 +249,12 @@ pub fn run(
             gait.met.is_some() || st.wall_s >= budget_s
         },
     )?;
+    if let Some(e) = write_err {
+        return Err(e);
+    }
     Ok(WalkReport {
         seed,
+        budget_s,
         met_at_wall_s: walk.met.map(|m| m.0),
         met_at_env_steps: walk.met.map(|m| m.1),
         gait_met_at_wall_s: gait.met.map(|m| m.0),
@@ -239,9 +264,69 @@ pub fn run(
     })
 }
 
+impl crate::report::Report for WalkReport {
+    fn text(&self) -> String {
+        let say = |what: &str, met: (Option<f64>, Option<u64>)| match met {
+            (Some(s), Some(n)) => format!(
+                "seed {}: {what} met after {:.1} min of training ({n} env steps)",
+                self.seed,
+                s / 60.0
+            ),
+            // A run stopped with Ctrl-C ends before its budget: say when.
+            _ => format!(
+                "seed {}: {what} not met (last evaluation at {:.1} min of training; {} iterations; budget {} min)",
+                self.seed,
+                self.evaluations.last().map_or(0.0, |e| e.wall_s) / 60.0,
+                self.iterations,
+                self.budget_s / 60.0
+            ),
+        };
+        [
+            say("criterion", (self.met_at_wall_s, self.met_at_env_steps)),
+            say(
+                &format!(
+                    "criterion with the gait (each command, trot_score >= {TROT_MIN} at {TROT_COMMAND_MPS} m/s)"
+                ),
+                (self.gait_met_at_wall_s, self.gait_met_at_env_steps),
+            ),
+        ]
+        .join("\n")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_curve_columns_name_the_criterions_commands() {
+        let dir = std::env::temp_dir().join(format!("rhyloc-curve-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(CURVE_FILE);
+        let row = CurveRow {
+            iteration: 3,
+            env_steps: 10,
+            wall_s: 1.5,
+            e_vx: 0.2,
+            e_vx_0_5: 0.1,
+            e_vx_1_0: 0.2,
+            e_vx_1_5: 0.3,
+            falls: 1,
+            trot_score: 0.5,
+            passed: false,
+            gait_passed: false,
+        };
+        crate::files::append_csv(&path, &row).unwrap();
+        let header = std::fs::read_to_string(&path).unwrap();
+        let header = header.lines().next().unwrap().to_string();
+        for v in WALK_VX {
+            assert!(header.contains(&format!("e_vx_{v:.1},")), "{header}");
+        }
+        assert!(header.contains(&format!("trot_score_{TROT_COMMAND_MPS:.1}")));
+        let back: Vec<CurveRow> = crate::files::read_csv(&path, "curve").unwrap();
+        assert_eq!(back, [row]);
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn met_is_the_first_of_two_passes_in_a_row() {

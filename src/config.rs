@@ -599,6 +599,18 @@ impl Config {
     }
 
     pub fn validate(&self, file: &str) -> Result<(), Error> {
+        self.validate_env(file)?;
+        self.reward.validate(file)?;
+        check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
+        check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
+        let samples = (self.ppo.num_steps * self.env.num_envs) as f64;
+        self.ppo.validate(file, samples)?;
+        self.sim.validate(file)
+    }
+
+    /// The `[env]` tables, whose bounds depend on `[sim]` (time step, terrain size, the
+    /// sensor history's length).
+    fn validate_env(&self, file: &str) -> Result<(), Error> {
         let e = &self.env;
         check_range(file, "env.num_envs", e.num_envs as f64, 1.0, 65536.0)?;
         check_range(file, "env.threads", e.threads as f64, 0.0, 1024.0)?;
@@ -674,7 +686,13 @@ impl Config {
         check_range(file, "env.noise.gravity", n.gravity, 0.0, 1.0)?;
         check_range(file, "env.noise.q", n.q, 0.0, 1.0)?;
         check_range(file, "env.noise.qd", n.qd, 0.0, 100.0)?;
-        let rw = &self.reward;
+        Ok(())
+    }
+}
+
+impl RewardConfig {
+    pub fn validate(&self, file: &str) -> Result<(), Error> {
+        let rw = self;
         for (k, c) in rw.c.iter().enumerate() {
             check_range(file, &format!("reward.c[{k}]"), *c, 0.0, 100.0)?;
         }
@@ -701,9 +719,14 @@ impl Config {
                 1e3,
             )?;
         }
-        check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
-        check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
-        let p = &self.ppo;
+        Ok(())
+    }
+}
+
+impl PpoConfig {
+    /// `samples`: the environment steps of one iteration, the most minibatches there can be.
+    pub fn validate(&self, file: &str, samples: f64) -> Result<(), Error> {
+        let p = self;
         check_range(file, "ppo.iterations", p.iterations as f64, 1.0, 1e7)?;
         check_range(
             file,
@@ -720,7 +743,6 @@ impl Config {
             1.0,
             100.0,
         )?;
-        let samples = (p.num_steps * e.num_envs) as f64;
         check_range(
             file,
             "ppo.num_minibatches",
@@ -761,7 +783,7 @@ impl Config {
                 ),
             });
         }
-        self.sim.validate(file)
+        Ok(())
     }
 }
 

@@ -48,3 +48,48 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     f.sync_all().map_err(|e| io("cannot flush", e))?;
     std::fs::rename(&tmp, path).map_err(|e| io("cannot rename into place", e))
 }
+
+/// Appends `row` to the CSV file `path`, writing the header (the row type's field names)
+/// first if the file is new. Rows are serde structs, so a file's writer and reader share
+/// one type.
+pub fn append_csv<R: serde::Serialize>(path: &Path, row: &R) -> Result<(), Error> {
+    let io = |what: &str, e: std::io::Error| Error::Io {
+        path: path.display().to_string(),
+        what: what.into(),
+        source: e,
+    };
+    let new = !path.exists();
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| io("cannot open", e))?;
+    let mut w = csv::WriterBuilder::new().has_headers(new).from_writer(f);
+    w.serialize(row).map_err(|e| Error::Config {
+        file: path.display().to_string(),
+        msg: format!("cannot write a CSV row: {e}"),
+    })?;
+    w.flush().map_err(|e| io("cannot write", e))
+}
+
+/// Reads every row of the CSV file `path` (with a header) as `R`; a bad row is named by
+/// its line.
+pub fn read_csv<R: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<Vec<R>, Error> {
+    let text = read_text(path, what)?;
+    csv::Reader::from_reader(text.as_bytes())
+        .deserialize()
+        .enumerate()
+        .map(|(i, r)| {
+            r.map_err(|e| Error::Config {
+                file: path.display().to_string(),
+                msg: format!("line {}: {e}", i + 2),
+            })
+        })
+        .collect()
+}
+
+/// `x` rounded to `decimals` places, for CSV columns that need no more.
+pub fn round_to(x: f64, decimals: i32) -> f64 {
+    let s = 10f64.powi(decimals);
+    (x * s).round() / s
+}

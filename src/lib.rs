@@ -2,26 +2,33 @@
 //! from one binary. Data flows one way:
 //!
 //! ```text
-//! config ─► robot (URDF) ─► sim (rapier3d) ─► env (rhythm, action, obs, reward) ─► ppo ─► checkpoint
+//! config ─► robot (URDF) ─► sim (rapier3d) ─► policy runtime ─► env ─► ppo ─► checkpoint
+//!                                                                              │
+//!                                           eval / deploy / export ◄─ policy ◄─┘
 //! ```
 //!
 //! Module map (kept in sync with docs/code-map.md):
 //! - [`config`]: configuration structs, docs/spec.md defaults, range checks
-//! - [`robot`]: the robot model and its URDF loader
+//! - [`robot`]: the robot model, its URDF loader, the bundled robot
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
 //!   and parallel stepping of many worlds
-//! - [`rhythm`], [`action`]: the rhythm generator and the four action modes
-//! - [`env`]: the paper's MDP (observation, reward, curriculum, randomisation, vec_env)
+//! - [`rhythm`], [`action`], [`reward`]: the rhythm generator, the four action modes, the
+//!   15 reward terms
+//! - [`policy`]: the trained policy as a unit (normaliser, actor, runtime contract), its
+//!   files, and the runtime shared by training and deployment
+//! - [`env`]: the paper's MDP (commands, noise, curriculum, randomisation, vec_env)
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
-//! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints, tracking errors
-//! - [`eval`]: policy evaluation (tracking errors, falls, trot score), the paper's figures,
-//!   gait verdicts, sweep tables
-//! - [`deploy`]: `rhyloc deploy --sim`: driver trait, mock robot, Kalman estimator, MCAP log
-//! - [`export`]: the actor as ONNX with parity vectors (`rhyloc export`)
+//! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints
+//! - [`eval`]: evaluation protocols, tracking errors, falls, trot score, the paper's
+//!   figures, gait verdicts, sweep tables
+//! - [`deploy`]: `rhyloc deploy`: the loop over any driver, the mock robot, safety checks,
+//!   Kalman estimator, MCAP log
+//! - [`export`]: the actor as ONNX with its runtime contract and parity vectors
 //! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
-//! - [`error`]: the error type whose messages the CLI prints
+//! - [`error`], [`files`], [`report`]: the error type, file reading and atomic writing,
+//!   command reports as text or JSON
 
 pub mod action;
 pub mod bench;
@@ -37,6 +44,7 @@ pub mod files;
 pub mod nn;
 pub mod policy;
 pub mod ppo;
+pub mod report;
 pub mod reward;
 pub mod rhythm;
 pub mod robot;

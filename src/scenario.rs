@@ -191,3 +191,9 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
         physics_steps_per_s: (samples * steps_per_sample) as f64 / wall.max(1e-9),
     })
 }
+
+impl crate::report::Report for Report {
+    fn text(&self) -> String {
+        crate::report::field_lines(self)
+    }
+}

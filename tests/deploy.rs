@@ -2,10 +2,10 @@
 //! the deploy loop's faults and safe mode, and the MCAP log read back with the mcap crate.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rhyloc::config::{Config, SimConfig, TerrainKind};
+use rhyloc::config::{Config, SimConfig};
 use rhyloc::deploy::estimator::{Estimator, EstimatorConfig, EstimatorInput};
-use rhyloc::deploy::mock::{MockSensors, MockWorld};
-use rhyloc::deploy::{self, DeployOptions, LoopOptions, StateSource, TimedCommand};
+use rhyloc::deploy::mock::MockWorld;
+use rhyloc::deploy::{self, DeployOptions, LoopOptions};
 use rhyloc::robot::kinematics::Kinematics;
 use rhyloc::robot::{NUM_JOINTS, NUM_LEGS};
 use rhyloc::scenario::{Gait, gait_targets};
@@ -114,28 +114,15 @@ fn opts(policy: &std::path::Path, faults: &[&str], seconds: f64) -> DeployOption
     DeployOptions {
         policy: Some(policy.to_path_buf()),
         run: LoopOptions {
-            schedule: vec![TimedCommand {
-                t_s: 0.0,
-                command: [0.5, 0.0, 0.0],
-            }],
-            duration_s: seconds,
-            log: None,
-            no_rg_contacts: false,
             compare_estimators: true,
-            realtime: false,
-            state_source: StateSource::Kalman,
-            marked_window_s: None,
+            ..LoopOptions::constant([0.5, 0.0, 0.0], seconds)
         },
         world: MockWorld {
-            terrain: TerrainKind::Flat,
-            friction: None,
-            drag: None,
             faults: faults
                 .iter()
                 .map(|f| deploy::parse_fault(f).unwrap())
                 .collect(),
-            sensors: MockSensors::default(),
-            seed: 1,
+            ..MockWorld::flat(1)
         },
         seed: 1,
     }

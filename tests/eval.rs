@@ -137,7 +137,7 @@ fn the_shipped_policy_trots_at_1_mps() {
         pushes: false,
         episode_s: 10.0,
         score_from_s: 1.0,
-        seed: rhyloc::eval::tracking::SEED,
+        seed: rhyloc::eval::protocol::EVAL_SEED,
     };
     let r = rhyloc::eval::run_episode(&policy, &model, &setup, [1.0, 0.0, 0.0], 2);
     assert!(!r.fell, "{r:?}");

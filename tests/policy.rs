@@ -9,7 +9,6 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use prost::Message;
-use rhyloc::config::TerrainKind;
 use rhyloc::deploy::mock::{MockDriver, MockSensors, MockWorld};
 use rhyloc::deploy::{self, LoopOptions, StateSource, TimedCommand};
 use rhyloc::env::{Env, EnvParams};
@@ -50,12 +49,8 @@ fn deploy_on_a_perfect_estimator_reproduces_the_training_environment_exactly() {
     // The mock starts from a copy of the environment's world and runtime state.
     let sim = Sim::from_snapshot(&env.sim().snapshot(), Terrain::Flat).unwrap();
     let world = MockWorld {
-        terrain: TerrainKind::Flat,
-        friction: None,
-        drag: None,
-        faults: vec![],
         sensors: MockSensors::perfect(20.0),
-        seed: 0,
+        ..MockWorld::flat(0)
     };
     let mut drv = MockDriver::new(sim, world);
     let runtime = env.runtime().clone();
@@ -75,14 +70,8 @@ fn deploy_on_a_perfect_estimator_reproduces_the_training_environment_exactly() {
     assert!(moved.length() > 2.0, "the robot walked: {moved:?}");
 
     let opts = LoopOptions {
-        schedule: vec![TimedCommand { t_s: 0.0, command }],
-        duration_s: periods as f64 * 0.01,
-        log: None,
-        no_rg_contacts: false,
-        compare_estimators: false,
-        realtime: false,
         state_source: StateSource::Truth,
-        marked_window_s: None,
+        ..LoopOptions::constant(command, periods as f64 * 0.01)
     };
     let mut deployed: Vec<Record> = Vec::new();
     let summary = deploy::run(&mut drv, &policy, &model, runtime, &opts, |period| {
@@ -146,22 +135,10 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
                     command: [0.6, 0.2, -0.5],
                 },
             ],
-            duration_s: 3.0,
             log: Some(log.clone()),
-            no_rg_contacts: false,
-            compare_estimators: false,
-            realtime: false,
-            state_source: StateSource::Kalman,
-            marked_window_s: None,
+            ..LoopOptions::constant([1.0, 0.0, 0.0], 3.0)
         },
-        world: MockWorld {
-            terrain: TerrainKind::Flat,
-            friction: None,
-            drag: None,
-            faults: vec![],
-            sensors: MockSensors::default(),
-            seed: 3,
-        },
+        world: MockWorld::flat(3),
         seed: 3,
     };
     deploy::run_sim(&opts, &rhyloc::robot::bundled().unwrap()).unwrap();

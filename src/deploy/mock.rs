@@ -97,6 +97,20 @@ pub struct MockWorld {
     pub seed: u64,
 }
 
+impl MockWorld {
+    /// Flat ground, the training config's friction, no drag or faults, the default sensors.
+    pub fn flat(seed: u64) -> Self {
+        MockWorld {
+            terrain: TerrainKind::Flat,
+            friction: None,
+            drag: None,
+            faults: Vec::new(),
+            sensors: MockSensors::default(),
+            seed,
+        }
+    }
+}
+
 /// What the simulator saw at one physics step (the mock's sensor history).
 #[derive(Clone, Copy, Debug)]
 struct Sample {

@@ -70,6 +70,23 @@ pub struct LoopOptions {
     pub marked_window_s: Option<[f64; 2]>,
 }
 
+impl LoopOptions {
+    /// A constant `command` for `duration_s` on the Kalman filter with RG contacts; no
+    /// log, no comparison, as fast as it runs.
+    pub fn constant(command: [f32; 3], duration_s: f64) -> Self {
+        LoopOptions {
+            schedule: vec![TimedCommand { t_s: 0.0, command }],
+            duration_s,
+            log: None,
+            no_rg_contacts: false,
+            compare_estimators: false,
+            realtime: false,
+            state_source: StateSource::Kalman,
+            marked_window_s: None,
+        }
+    }
+}
+
 /// `rhyloc deploy --sim`: the policy, the loop, and the mock robot's world.
 #[derive(Clone, Debug)]
 pub struct DeployOptions {
@@ -214,6 +231,90 @@ struct Score {
     fell: bool,
 }
 
+impl Score {
+    /// Scores one period at `t_s`: against the truth at the time of the frame's decision,
+    /// the estimate only while the policy acts, the RG frequency also apart if `marked`.
+    fn record(
+        &mut self,
+        t_s: f64,
+        truth: Option<&crate::sim::RobotState>,
+        est: &Estimate,
+        runtime: &PolicyRuntime,
+        acting: bool,
+        marked: bool,
+    ) {
+        if let Some(tr) = truth {
+            self.fell |= tr.trunk_contact;
+        }
+        if t_s < SCORE_FROM_S {
+            return;
+        }
+        let vx_true = truth.map(|tr| tr.base_lin_vel_body.x as f64);
+        if let Some(v) = vx_true {
+            self.speed.push(v);
+        }
+        if !acting {
+            return;
+        }
+        self.est.push(est.vel_body.x);
+        if let Some(v) = vx_true {
+            self.err.push((est.vel_body.x - v).abs());
+        }
+        if let Some(v2) = est.vel_body_no_rg {
+            self.est_no_rg.push(v2.x);
+            if let Some(v) = vx_true {
+                self.err_no_rg.push((v2.x - v).abs());
+            }
+        }
+        let f = &runtime.rhythm().freq_hz;
+        let fm = f.iter().map(|&v| v as f64).sum::<f64>() / NUM_LEGS as f64;
+        self.freq.push(fm);
+        if marked {
+            self.freq_marked.push(fm);
+        }
+    }
+
+    fn summary(self, s: SummaryInputs) -> DeploySummary {
+        let with_truth = |m: &Mean| s.truth_end.as_ref().map(|_| m.get());
+        DeploySummary {
+            duration_s: s.duration_s,
+            distance_m: s.start.zip(s.truth_end.as_ref()).map(|(a, (b, _))| {
+                let d = b.base_pos_world_m - a.base_pos_world_m;
+                (d.x as f64).hypot(d.y as f64)
+            }),
+            mean_speed_mps: with_truth(&self.speed),
+            est_err_vx_mps: with_truth(&self.err),
+            est_err_vx_no_rg_mps: if s.compared {
+                with_truth(&self.err_no_rg)
+            } else {
+                None
+            },
+            mean_est_vx_mps: self.est.get(),
+            mean_est_vx_no_rg_mps: s.compared.then(|| self.est_no_rg.get()),
+            mean_rg_freq_hz: self.freq.get(),
+            mean_rg_freq_dragged_hz: s.marked.then(|| self.freq_marked.get()),
+            safe_mode_events: s.safe.len(),
+            safe_mode: s.safe,
+            imu_frames_dropped: s.safety.imu_frames_dropped,
+            frames_missing_or_stale: s.safety.frames_missing_or_stale,
+            latency_ms: s.truth_end.as_ref().map(|(_, l)| l * 1e3),
+            fell: s.truth_end.map(|_| self.fell),
+            log: None,
+        }
+    }
+}
+
+/// What the summary needs besides the scores.
+struct SummaryInputs<'a> {
+    duration_s: f64,
+    start: Option<crate::sim::RobotState>,
+    truth_end: Option<(crate::sim::RobotState, f64)>,
+    compared: bool,
+    marked: bool,
+    safe: Vec<SafeModeEvent>,
+    safety: &'a Safety,
+}
+
 /// The Kalman filter, and the one without RG contacts it is compared with.
 struct Estimation {
     kalman: Estimator,
@@ -269,7 +370,9 @@ impl Estimation {
 
 /// Runs `policy` on `drv` from the runtime state `runtime` for `opts.duration_s`, calling
 /// `on_period` after every control period. `model` gives the estimator its leg kinematics.
-/// Faults latch the safe mode (damping only) and the run continues to its end.
+/// Faults latch the safe mode (damping only) and the run continues to its end. Longer than
+/// most functions here because it is the control loop, kept in one piece to be read top to
+/// bottom as Cheetah-Software's is; checks, estimation, scoring and logging are elsewhere.
 pub fn run<D: Driver>(
     drv: &mut D,
     policy: &Policy,
@@ -375,39 +478,15 @@ pub fn run<D: Driver>(
             safe_commands()
         };
         drv.write(&cmds).map_err(driver_err)?;
-        // Score against the truth at the time of the frame's decision.
-        if let Some(tr) = &truth {
-            score.fell |= tr.trunk_contact;
-        }
-        if t >= SCORE_FROM_S {
-            let vx_true = truth.as_ref().map(|tr| tr.base_lin_vel_body.x as f64);
-            if let Some(v) = vx_true {
-                score.speed.push(v);
-            }
-            if safe.is_empty() {
-                score.est.push(v_est_body.x);
-                if let Some(v) = vx_true {
-                    score.err.push((v_est_body.x - v).abs());
-                }
-                if let Some(v2) = v_no_rg_body {
-                    score.est_no_rg.push(v2.x);
-                    if let Some(v) = vx_true {
-                        score.err_no_rg.push((v2.x - v).abs());
-                    }
-                }
-                let fm = runtime
-                    .rhythm()
-                    .freq_hz
-                    .iter()
-                    .map(|&v| v as f64)
-                    .sum::<f64>()
-                    / NUM_LEGS as f64;
-                score.freq.push(fm);
-                if opts.marked_window_s.is_some_and(|[a, b]| t >= a && t < b) {
-                    score.freq_marked.push(fm);
-                }
-            }
-        }
+        let marked = opts.marked_window_s.is_some_and(|[a, b]| t >= a && t < b);
+        score.record(
+            t,
+            truth.as_ref(),
+            &estimate,
+            &runtime,
+            safe.is_empty(),
+            marked,
+        );
         on_period(&Period {
             t_s: t,
             command,
@@ -429,33 +508,15 @@ pub fn run<D: Driver>(
         }
     }
     let truth_end = drv.ground_truth().map(|g| (g.state(), g.latency_s()));
-    let compared = opts.compare_estimators;
-    let with_truth = |m: &Mean| truth_end.as_ref().map(|_| m.get());
-    Ok(DeploySummary {
+    Ok(score.summary(SummaryInputs {
         duration_s: periods as f64 * dt,
-        distance_m: start.zip(truth_end.as_ref()).map(|(s, (e, _))| {
-            let d = e.base_pos_world_m - s.base_pos_world_m;
-            (d.x as f64).hypot(d.y as f64)
-        }),
-        mean_speed_mps: with_truth(&score.speed),
-        est_err_vx_mps: with_truth(&score.err),
-        est_err_vx_no_rg_mps: if compared {
-            with_truth(&score.err_no_rg)
-        } else {
-            None
-        },
-        mean_est_vx_mps: score.est.get(),
-        mean_est_vx_no_rg_mps: compared.then(|| score.est_no_rg.get()),
-        mean_rg_freq_hz: score.freq.get(),
-        mean_rg_freq_dragged_hz: opts.marked_window_s.map(|_| score.freq_marked.get()),
-        safe_mode_events: safe.len(),
-        safe_mode: safe,
-        imu_frames_dropped: safety.imu_frames_dropped,
-        frames_missing_or_stale: safety.frames_missing_or_stale,
-        latency_ms: truth_end.as_ref().map(|(_, l)| l * 1e3),
-        fell: truth_end.map(|_| score.fell),
-        log: None,
-    })
+        start,
+        truth_end,
+        compared: opts.compare_estimators,
+        marked: opts.marked_window_s.is_some(),
+        safe,
+        safety: &safety,
+    }))
 }
 
 fn enter_safe_mode(safe: &mut Vec<SafeModeEvent>, t_s: f64, reason: String) {
@@ -534,4 +595,30 @@ fn pd_commands(
         kd: spec.actuator.kd,
         tau_ff: 0.0,
     })
+}
+
+impl crate::report::Report for DeploySummary {
+    fn text(&self) -> String {
+        let num = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        let mut s = format!(
+            "{:.1} s: distance {:.2} m, mean speed {:.2} m/s, estimator error (vx) {:.3} m/s{}, safe-mode events {}{}, fell {}",
+            self.duration_s,
+            num(self.distance_m),
+            num(self.mean_speed_mps),
+            num(self.est_err_vx_mps),
+            self.est_err_vx_no_rg_mps
+                .map(|e| format!(" (without RG contacts {e:.3})"))
+                .unwrap_or_default(),
+            self.safe_mode_events,
+            self.safe_mode
+                .first()
+                .map(|e| format!(" (at {:.2} s: {})", e.t_s, e.reason))
+                .unwrap_or_default(),
+            self.fell.map_or("unknown".to_string(), |f| f.to_string())
+        );
+        if let Some(p) = &self.log {
+            s += &format!("\nlog: {}", p.display());
+        }
+        s
+    }
 }

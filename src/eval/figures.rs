@@ -11,24 +11,15 @@ use serde::Serialize;
 
 use super::gait::{self, GaitReport, LegStance};
 use super::plot::{Panel, Series, save_png};
-use super::{EvalSetup, Trace, run_episode_traced};
-use crate::config::{Config, TerrainKind};
+use super::protocol::{GRID_VX, GRIDS, Protocol, REPEATS, tracking_figure_jobs};
+use super::tracking::TrackingRow;
+use super::{Trace, run_episode_traced};
+use crate::config::Config;
 use crate::error::Error;
 use crate::files::write_atomic;
 use crate::policy::Policy;
 use crate::robot::RobotModel;
 
-/// Command grids of the tracking figure (the other two commands 0).
-pub const GRID_VX: [f32; 8] = [0.3, 0.55, 0.8, 1.05, 1.3, 1.55, 1.8, 2.0];
-pub const GRID_VY: [f32; 9] = [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0];
-pub const GRID_WZ: [f32; 9] = [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0];
-/// Repeats per command (different initial RG phases and streams).
-pub const REPEATS: usize = 5;
-/// Episode length and scored window of the figure episodes (s).
-pub const EPISODE_S: f64 = 6.0;
-pub const SCORE_FROM_S: f64 = 1.0;
-/// The gait verdict and foot plot come from an episode at this forward speed (m/s).
-pub const GAIT_VX: f32 = 1.0;
 /// Foot-trajectory sampling period (s) and span (s) of Fig. 2.
 pub const FOOT_SAMPLE_S: f64 = 0.05;
 pub const FOOT_SPAN_S: f64 = 2.0;
@@ -74,16 +65,6 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-fn setup(seed: u64) -> EvalSetup {
-    EvalSetup {
-        terrain: TerrainKind::Flat,
-        pushes: false,
-        episode_s: EPISODE_S,
-        score_from_s: SCORE_FROM_S,
-        seed,
-    }
-}
-
 fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Error> {
     write_atomic(path, text.as_bytes())?;
     files.push(path.to_path_buf());
@@ -115,18 +96,23 @@ fn stride_freq(tr: &Trace, has_rg: bool, dt_s: f64) -> f64 {
     touchdowns as f64 / 4.0 / span_s
 }
 
-/// The gait verdict's episode: 10 s on flat ground at v̂x = [`GAIT_VX`], its verdict and
-/// trace (the same for `eval --out` and `eval --sweep`).
+/// Random stream of the gait episode.
+const GAIT_STREAM: u64 = 999;
+
+/// The gait verdict's episode ([`Protocol::gait`]), its verdict and trace (the same for
+/// `eval --out` and `eval --sweep`).
 pub fn gait_episode(policy: &Policy, model: &RobotModel) -> (GaitReport, Trace) {
-    let gait_setup = EvalSetup {
-        episode_s: 10.0,
-        ..setup(7)
-    };
-    let (_, tr) = run_episode_traced(policy, model, &gait_setup, [GAIT_VX, 0.0, 0.0], 999);
+    let p = Protocol::gait();
+    let (_, tr) = run_episode_traced(policy, model, &p.setup, p.commands[0], GAIT_STREAM);
     (gait::classify(&tr.contacts, &tr.foot_height_m), tr)
 }
 
-/// Runs the figure episodes of one policy and writes every per-policy file into `out`.
+/// One tracking-figure episode: axis, commanded value, repeat, achieved mean, stride
+/// frequency (Hz), trace.
+type FigureEpisode = (usize, f32, usize, f64, f64, Trace);
+
+/// Runs the figure episodes of one policy and writes every per-policy file into `out`:
+/// command tracking (Fig. 5), gait verdict and foot trajectory (Figs. 3, 2), stride.
 pub fn policy_figures(
     policy: &Policy,
     model: &RobotModel,
@@ -135,29 +121,43 @@ pub fn policy_figures(
 ) -> Result<PolicyFigures, Error> {
     crate::files::create_out_dir(out)?;
     let cfg = &policy.config;
+    let has_rg = cfg.env.mode.has_rg();
     let mut files = Vec::new();
-    let axes: [(&'static str, &[f32], usize); 3] = [
-        ("vx", &GRID_VX, 0),
-        ("vy", &GRID_VY, 1),
-        ("wz", &GRID_WZ, 2),
-    ];
-    let mut jobs: Vec<(usize, f32, usize)> = Vec::new();
-    for (a, (_, grid, _)) in axes.iter().enumerate() {
-        for &c in grid.iter() {
-            for r in 0..REPEATS {
-                jobs.push((a, c, r));
-            }
-        }
-    }
-    let st = setup(7);
-    let results: Vec<(usize, f32, usize, f64, f64, Trace)> = pool.install(|| {
+    let results = tracking_episodes(policy, model, pool);
+    let tracking = tracking_figure(&results, out, &mut files)?;
+    let (g, stance, tr) = gait_figure(policy, model, out, &mut files)?;
+    foot_figure(&tr, cfg, out, &mut files)?;
+    let stride = stride_figure(&results, has_rg, out, &mut files)?;
+    let mut report = PolicyFigures {
+        tracking,
+        gait: g,
+        stance,
+        stride,
+        files,
+    };
+    let json = out.join("figures.json");
+    let text = serde_json::to_string_pretty(&report).expect("serialisable");
+    write_atomic(&json, text.as_bytes())?;
+    report.files.push(json);
+    Ok(report)
+}
+
+/// The tracking figure's episodes ([`Protocol::tracking_figure`]), in parallel.
+fn tracking_episodes(
+    policy: &Policy,
+    model: &RobotModel,
+    pool: &rayon::ThreadPool,
+) -> Vec<FigureEpisode> {
+    let cfg = &policy.config;
+    let jobs = tracking_figure_jobs();
+    let proto = Protocol::tracking_figure();
+    pool.install(|| {
         jobs.par_iter()
             .enumerate()
             .map(|(i, &(a, c, r))| {
-                let mut cmd = [0.0f32; 3];
-                cmd[axes[a].2] = c;
-                let (_, tr) = run_episode_traced(policy, model, &st, cmd, i as u64);
-                let k = axes[a].2;
+                let (_, tr) =
+                    run_episode_traced(policy, model, &proto.setup, proto.commands[i], i as u64);
+                let k = a;
                 let achieved = tr.vel_body.iter().map(|v| v[k] as f64).sum::<f64>()
                     / tr.vel_body.len().max(1) as f64;
                 (
@@ -170,11 +170,18 @@ pub fn policy_figures(
                 )
             })
             .collect()
-    });
-    // Command tracking (Fig. 5).
+    })
+}
+
+/// Command tracking (Fig. 5): per axis the achieved mean and spread against the command.
+fn tracking_figure(
+    results: &[FigureEpisode],
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<AxisTracking>, Error> {
     let mut csv = String::from("axis,commanded,repeat,achieved\n");
     let mut tracking = Vec::new();
-    for (a, (name, grid, _)) in axes.iter().enumerate() {
+    for (a, (name, grid)) in GRIDS.iter().enumerate() {
         let (mut means, mut stds, mut errs) = (Vec::new(), Vec::new(), Vec::new());
         for &c in grid.iter() {
             let vals: Vec<f64> = results
@@ -198,7 +205,7 @@ pub fn policy_figures(
             mean_abs_error: mean_std(&errs).0,
         });
     }
-    write_text(&out.join("command_tracking.csv"), &csv, &mut files)?;
+    write_text(&out.join("command_tracking.csv"), &csv, files)?;
     let units = [
         ("forward velocity", "m/s"),
         ("lateral velocity", "m/s"),
@@ -229,7 +236,17 @@ pub fn policy_figures(
     save_png(&png, &panels, PNG_W, PNG_H)?;
     files.push(png);
 
-    // Gait verdict (Fig. 3) and foot trajectory (Fig. 2) from a longer episode at 1 m/s.
+    Ok(tracking)
+}
+
+/// The gait verdict (Fig. 3) from [`gait_episode`], with the stance quality per leg.
+fn gait_figure(
+    policy: &Policy,
+    model: &RobotModel,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<(GaitReport, Vec<gait::LegStance>, Trace), Error> {
+    let cfg = &policy.config;
     let (g, tr) = gait_episode(policy, model);
     let no_phases = Vec::new();
     let phases = if cfg.env.mode.has_rg() {
@@ -239,7 +256,7 @@ pub fn policy_figures(
     };
     let stance = gait::stance_quality(&tr.contacts, &tr.foot_speed_xy_mps, phases);
     let json = serde_json::to_string_pretty(&g).expect("serialisable");
-    write_text(&out.join("gait.json"), &json, &mut files)?;
+    write_text(&out.join("gait.json"), &json, files)?;
     let mut gcsv = String::from(
         "leg,duty_factor,swing_clearance_m,touchdowns,stance_slip_mps,rg_agreement,verdict\n",
     );
@@ -256,7 +273,17 @@ pub fn policy_figures(
             g.verdict.name()
         );
     }
-    write_text(&out.join("gait.csv"), &gcsv, &mut files)?;
+    write_text(&out.join("gait.csv"), &gcsv, files)?;
+    Ok((g, stance, tr))
+}
+
+/// The right rear foot's trajectory in the body frame and its RG phase (Fig. 2).
+fn foot_figure(
+    tr: &Trace,
+    cfg: &Config,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), Error> {
     let every = (FOOT_SAMPLE_S / cfg.env.policy_dt_s).round().max(1.0) as usize;
     let span = (FOOT_SPAN_S / cfg.env.policy_dt_s).round() as usize;
     let mut fcsv = String::from("t_s,foot_x_body_m,foot_z_body_m,rg_phase_rad,rg_stance,contact\n");
@@ -288,7 +315,7 @@ pub fn policy_figures(
         ));
         height.push((tr.t_s[k], tr.foot_height_m[k][FOOT_LEG] as f64));
     }
-    write_text(&out.join("foot_trajectory.csv"), &fcsv, &mut files)?;
+    write_text(&out.join("foot_trajectory.csv"), &fcsv, files)?;
     let png = out.join("foot_trajectory.png");
     let pts = |name: &str, p: Vec<(f64, f64)>, scatter| Series {
         name: name.into(),
@@ -342,7 +369,22 @@ pub fn policy_figures(
     )?;
     files.push(png);
 
-    // Stride frequency and length against commanded speed (first repeat of the vx grid).
+    Ok(())
+}
+
+/// Stride frequency and length against commanded speed (the first repeat of the vx grid).
+fn stride_figure(
+    results: &[FigureEpisode],
+    has_rg: bool,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<StrideRow>, Error> {
+    let pts = |name: &str, p: Vec<(f64, f64)>, scatter| Series {
+        name: name.into(),
+        points: p,
+        spread: None,
+        scatter,
+    };
     let stride: Vec<StrideRow> = GRID_VX
         .iter()
         .filter_map(|&c| {
@@ -364,7 +406,7 @@ pub fn policy_figures(
             s.commanded_vx, s.achieved_vx, s.stride_frequency_hz, s.stride_length_m
         );
     }
-    write_text(&out.join("stride.csv"), &scsv, &mut files)?;
+    write_text(&out.join("stride.csv"), &scsv, files)?;
     let png = out.join("stride.png");
     let xy = |f: fn(&StrideRow) -> f64| {
         stride
@@ -402,50 +444,17 @@ pub fn policy_figures(
         PNG_H,
     )?;
     files.push(png);
-    Ok(PolicyFigures {
-        tracking,
-        gait: g,
-        stance,
-        stride,
-        files,
-    })
+    Ok(stride)
 }
 
-/// One row of a run's `tracking.csv`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct TrackRow {
-    pub iteration: usize,
-    pub e_vx: f64,
-    pub e_wz: f64,
-}
-
-pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackRow>), Error> {
+pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackingRow>), Error> {
     let cfg = Config::load(&dir.join("config.toml"))?;
     let path = dir.join("tracking.csv");
-    let text = crate::files::read_text(&path, "cannot read the run's tracking errors")?;
-    let file = path.display().to_string();
-    let mut rows = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || Error::Config {
-            file: file.clone(),
-            msg: format!(
-                "line {}: expected iteration,env_steps,wall_s,e_vx,e_wz,falls",
-                n + 1
-            ),
-        };
-        if f.len() < 5 {
-            return Err(bad());
-        }
-        rows.push(TrackRow {
-            iteration: f[0].parse().map_err(|_| bad())?,
-            e_vx: f[3].parse().map_err(|_| bad())?,
-            e_wz: f[4].parse().map_err(|_| bad())?,
-        });
-    }
+    let rows: Vec<TrackingRow> =
+        crate::files::read_csv(&path, "cannot read the run's tracking errors")?;
     if rows.is_empty() {
         return Err(Error::Config {
-            file,
+            file: path.display().to_string(),
             msg: "no tracking rows yet (the first comes with the first checkpoint)".into(),
         });
     }
@@ -467,12 +476,9 @@ pub struct CurvePoint {
 /// Learning curves (Fig. 4) of `runs`: the tracking errors every run's trainer measured at
 /// each checkpoint (`tracking.csv`: deterministic policy, fixed commands and seed, no noise
 /// or pushes), mean ± std over the runs of each mode, modes overlaid.
-pub fn learning_curves(
-    runs: &[PathBuf],
-    out: &Path,
-) -> Result<(Vec<CurvePoint>, Vec<PathBuf>), Error> {
+pub fn learning_curves(runs: &[PathBuf], out: &Path) -> Result<LearningCurves, Error> {
     crate::files::create_out_dir(out)?;
-    let mut by_mode: BTreeMap<String, Vec<Vec<TrackRow>>> = BTreeMap::new();
+    let mut by_mode: BTreeMap<String, Vec<Vec<TrackingRow>>> = BTreeMap::new();
     for r in runs {
         let (mode, rows) = read_run(r)?;
         by_mode.entry(mode).or_default().push(rows);
@@ -482,7 +488,7 @@ pub fn learning_curves(
         let mut its: Vec<usize> = rs[0].iter().map(|r| r.iteration).collect();
         its.retain(|i| rs.iter().all(|run| run.iter().any(|r| r.iteration == *i)));
         for it in its {
-            let at: Vec<TrackRow> = rs
+            let at: Vec<TrackingRow> = rs
                 .iter()
                 .filter_map(|run| run.iter().find(|r| r.iteration == it).copied())
                 .collect();
@@ -550,5 +556,55 @@ pub fn learning_curves(
         PNG_H,
     )?;
     files.push(png);
-    Ok((points, files))
+    Ok(LearningCurves { points, files })
+}
+
+impl crate::report::Report for PolicyFigures {
+    fn text(&self) -> String {
+        let mut lines: Vec<String> = self
+            .tracking
+            .iter()
+            .map(|t| format!("tracking {}: mean error {:.3}", t.axis, t.mean_abs_error))
+            .collect();
+        let (g, pairs) = (&self.gait, &self.gait.pairs);
+        lines.push(format!(
+            "gait: {:?}{}, {} (contacts agree: diagonal pairs {:.2}, front/hind pairs {:.2}, same side {:.2})",
+            g.verdict,
+            g.leg.map(|l| format!(" ({l})")).unwrap_or_default(),
+            g.pattern,
+            pairs.diagonal,
+            pairs.lateral,
+            pairs.same_side
+        ));
+        for (l, st) in g.legs.iter().zip(&self.stance) {
+            lines.push(format!(
+                "  {}: duty {:.2}, swing clearance {:.3} m, {} touchdowns, slides {:.2} m/s in contact{}",
+                l.leg,
+                l.duty_factor,
+                l.swing_clearance_m,
+                l.touchdowns,
+                st.slip_mps,
+                st.rg_agreement
+                    .map(|a| format!(", contact = RG stance {:.0} %", 100.0 * a))
+                    .unwrap_or_default()
+            ));
+        }
+        lines.extend(crate::report::wrote(&self.files));
+        lines.join("\n")
+    }
+}
+
+/// The learning curves of `rhyloc eval --run`: the points (the JSON report) and the files.
+#[derive(Clone, Debug, Serialize)]
+#[serde(transparent)]
+pub struct LearningCurves {
+    pub points: Vec<CurvePoint>,
+    #[serde(skip)]
+    pub files: Vec<PathBuf>,
+}
+
+impl crate::report::Report for LearningCurves {
+    fn text(&self) -> String {
+        crate::report::wrote(&self.files).join("\n")
+    }
 }

@@ -6,6 +6,7 @@
 pub mod figures;
 pub mod gait;
 pub mod plot;
+pub mod protocol;
 pub mod sweep_table;
 pub mod tracking;
 
@@ -17,10 +18,11 @@ use crate::env::{Env, EnvParams};
 use crate::policy::{ActScratch, Policy};
 use crate::robot::{NUM_LEGS, RobotModel};
 use crate::sim::Terrain;
+use protocol::Protocol;
 
 /// How the evaluation environments differ from the training ones: never noise or
 /// randomisation; terrain and pushes as asked.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EvalSetup {
     pub terrain: TerrainKind,
     pub pushes: bool,
@@ -167,10 +169,6 @@ pub fn run_episodes(
     })
 }
 
-/// Forward-speed grid of `rhyloc eval` (m/s), with v̂y = ω̂z = 0.
-pub const EVAL_VX: [f32; 6] = [0.3, 0.6, 1.0, 1.4, 1.7, 2.0];
-/// Yaw-rate grid (rad/s), with v̂x = 0.5 m/s.
-pub const EVAL_WZ: [f32; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
 /// The command whose episode gives the reported trot score (m/s).
 pub const TROT_SCORE_VX: f32 = 1.0;
 
@@ -191,20 +189,17 @@ pub struct EvalReport {
     pub per_episode: Vec<EpisodeResult>,
 }
 
-/// The tracking evaluation of `rhyloc eval`.
+/// The tracking evaluation of `rhyloc eval`: `protocol` is [`Protocol::eval`], perhaps
+/// on other ground ([`Protocol::with`]).
 pub fn evaluate(
     policy: &Policy,
     model: &RobotModel,
-    setup: &EvalSetup,
+    protocol: &Protocol,
     pool: &rayon::ThreadPool,
 ) -> EvalReport {
-    let commands: Vec<[f32; 3]> = EVAL_VX
-        .iter()
-        .map(|&v| [v, 0.0, 0.0])
-        .chain(EVAL_WZ.iter().map(|&w| [0.5, 0.0, w]))
-        .collect();
-    let r = run_episodes(policy, model, setup, &commands, pool);
-    let k = EVAL_VX.len();
+    let r = protocol.run(policy, model, pool);
+    let setup = &protocol.setup;
+    let k = protocol::EVAL_VX.len();
     let mean = |v: &[EpisodeResult], f: fn(&EpisodeResult) -> f64| {
         v.iter().map(f).sum::<f64>() / v.len() as f64
     };
@@ -222,6 +217,26 @@ pub fn evaluate(
         pushes: setup.pushes,
         episode_s: setup.episode_s,
         per_episode: r,
+    }
+}
+
+impl crate::report::Report for EvalReport {
+    fn text(&self) -> String {
+        let mut lines: Vec<String> = self
+            .per_episode
+            .iter()
+            .map(|e| {
+                format!(
+                    "command ({:.2}, {:.2}, {:.2})  e_vx {:.3}  e_wz {:.3}  fell {}  trot {:.2}",
+                    e.command[0], e.command[1], e.command[2], e.e_vx, e.e_wz, e.fell, e.trot_score
+                )
+            })
+            .collect();
+        lines.push(format!(
+            "e_vx {:.3} m/s  e_wz {:.3} rad/s  falls {}/{}  trot_score {:.2}",
+            self.e_vx, self.e_wz, self.falls, self.episodes, self.trot_score
+        ));
+        lines.join("\n")
     }
 }
 

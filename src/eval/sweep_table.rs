@@ -58,7 +58,9 @@ pub struct SweepTable {
 }
 
 /// Evaluates every job of the sweep in `dir` and writes `sweep.csv` (per mode),
-/// `sweep_runs.csv` (per job) and `sweep.png` into `out`.
+/// `sweep_runs.csv` (per job) and `sweep.png` into `out`. Long because it is the table's
+/// whole pipeline (read the manifest, evaluate each finished job, count per mode, write
+/// CSV and PNG), each step a few lines.
 pub fn sweep_table(
     dir: &Path,
     out: &Path,
@@ -201,4 +203,18 @@ pub fn sweep_table(
     save_bars_png(&path, &bars, 900, 520)?;
     files.push(path);
     Ok(SweepTable { modes, rows, files })
+}
+
+impl crate::report::Report for SweepTable {
+    fn text(&self) -> String {
+        let mut lines = vec!["mode      jobs  success  dragging  hanging  unfinished".to_string()];
+        for m in &self.modes {
+            lines.push(format!(
+                "{:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>10}",
+                m.mode, m.jobs, m.success, m.failure_dragging, m.failure_hanging, m.unfinished
+            ));
+        }
+        lines.extend(crate::report::wrote(&self.files));
+        lines.join("\n")
+    }
 }

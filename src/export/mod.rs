@@ -62,3 +62,18 @@ pub fn export_onnx(policy: &Policy, onnx: &Path) -> Result<ExportSummary, Error>
         bytes: bytes.len(),
     })
 }
+
+impl crate::report::Report for ExportSummary {
+    fn text(&self) -> String {
+        format!(
+            "wrote {} ({} bytes, opset {}, {} mode: obs [batch, {}] -> action [batch, {}]) and parity vectors {}",
+            self.onnx.display(),
+            self.bytes,
+            self.opset,
+            self.mode,
+            self.obs_dim,
+            self.act_dim,
+            self.parity.display()
+        )
+    }
+}

@@ -306,10 +306,7 @@ pub fn actor_model(policy: &Policy) -> ModelProto {
         }),
         metadata_props: metadata(policy)
             .into_iter()
-            .map(|(k, v)| StringStringEntryProto {
-                key: k,
-                value: v,
-            })
+            .map(|(k, v)| StringStringEntryProto { key: k, value: v })
             .collect(),
         ..Default::default()
     }

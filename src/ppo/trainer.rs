@@ -17,7 +17,7 @@ use crate::env::curriculum::Curriculum;
 use crate::env::mirror;
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
-use crate::eval::tracking::{self, Tracking};
+use crate::eval::tracking::{self, Tracking, TrackingRow};
 use crate::files::write_atomic;
 use crate::nn::{Activation, Adam};
 use crate::policy::{Policy, RuntimeSpec};
@@ -220,39 +220,24 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
 
 /// [`train`] with `after_iteration` called after every iteration's update with the policy
 /// as it stands; returning true ends the run there (with a checkpoint), as Ctrl-C does.
+/// Longer than most functions because it is the training loop, kept in one piece to be
+/// read top to bottom as CleanRL's are; setup, rollout sums, metrics rows and checkpoints
+/// are their own functions.
 pub fn train_with(
     start: Start,
     opts: &TrainOptions,
     model: &RobotModel,
     mut after_iteration: impl FnMut(&Policy, &TrainState, &rayon::ThreadPool) -> bool,
 ) -> Result<TrainSummary, Error> {
-    let mut resume_from: Option<PathBuf> = None;
-    let mut init_note: Option<String> = None;
-    let (cfg, mut ac, mut adam, mut state, resumed) = match start {
-        Start::Fresh(cfg) => {
-            let (cfg, ac, adam, state) = fresh(*cfg, opts.seed);
-            (cfg, ac, adam, state, false)
-        }
-        Start::Init { config, from } => {
-            let (cfg, _, _, state) = fresh(*config, opts.seed);
-            let ck = Checkpoint::load(&from)?;
-            check_same_shape(&cfg, &ck.config, &from)?;
-            let mut adam = ck.adam;
-            adam.lr = cfg.ppo.learning_rate as f32;
-            init_note = Some(format!(
-                "# initialised from {} (iteration {}, {} env steps)\n",
-                from.display(),
-                ck.state.iteration,
-                ck.state.env_steps
-            ));
-            (cfg, ck.ac, adam, state, false)
-        }
-        Start::Resume(path) => {
-            let ck = Checkpoint::load(&path)?;
-            resume_from = Some(path);
-            (ck.config, ck.ac, ck.adam, ck.state, true)
-        }
-    };
+    let Begun {
+        cfg,
+        mut ac,
+        mut adam,
+        mut state,
+        resume_from,
+        init_note,
+    } = begin(start, opts.seed)?;
+    let resumed = resume_from.is_some();
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
     crate::files::create_out_dir(&out.join("checkpoints"))?;
@@ -271,29 +256,7 @@ pub fn train_with(
     rng.set_word_pos(state.rng_word_pos);
     let mut curriculum = Curriculum::new(&cfg.curriculum);
     curriculum.k_c = state.k_c;
-    // Environments: a fresh run builds them; a resumed one restores the snapshot written
-    // with its checkpoint, so it continues exactly as an uninterrupted run would.
-    let mut venv = match resumed
-        .then(|| find_env_snapshot(resume_from.as_deref(), out, state.iteration))
-        .flatten()
-    {
-        Some(path) => {
-            let bytes = crate::files::read_bytes(&path, "cannot read environment snapshot")?;
-            VecEnv::restore(&cfg, model, &bytes).map_err(|e| Error::Config {
-                file: path.display().to_string(),
-                msg: e,
-            })?
-        }
-        None => {
-            if resumed {
-                eprintln!(
-                    "rhyloc: no environment snapshot for iteration {} next to the checkpoint: environments start afresh",
-                    state.iteration
-                );
-            }
-            VecEnv::new(&cfg, model)
-        }
-    };
+    let mut venv = environments(&cfg, model, resume_from.as_deref(), out, state.iteration)?;
     venv.k_c = curriculum.k_c as f32;
     let spec: RuntimeSpec = venv.params().spec.clone();
     let pool = parallel::pinned_pool(cfg.env.threads);
@@ -323,33 +286,6 @@ pub fn train_with(
     let mut last_tracking = Tracking::default();
     let mut last_ckpt = out.join(LAST_CHECKPOINT);
     let mut samples_per_s = 0.0;
-    let save = |ac: &ActorCritic,
-                adam: &Adam<f32>,
-                state: &TrainState,
-                rng: &ChaCha8Rng|
-     -> Result<PathBuf, Error> {
-        let mut st = state.clone();
-        st.rng_seed = rng.get_seed();
-        st.rng_stream = rng.get_stream();
-        st.rng_word_pos = rng.get_word_pos();
-        st.learning_rate = adam.lr;
-        st.adam_t = adam.t;
-        st.normalizer_count = ac.normalizer.count;
-        let ck = Checkpoint {
-            config: cfg.clone(),
-            spec: spec.clone(),
-            ac: ac.clone(),
-            adam: adam.clone(),
-            state: st,
-        };
-        let path = out
-            .join("checkpoints")
-            .join(format!("iter_{:06}.safetensors", state.iteration));
-        ck.save(&path)?;
-        ck.save(&out.join(LAST_CHECKPOINT))?;
-        ck.policy().save(&out.join(POLICY_FILE))?;
-        Ok(path)
-    };
     // The environment snapshot of the latest checkpoint only (they are large).
     let save_envs =
         |venv: &VecEnv, iteration: usize, previous: &mut Option<PathBuf>| -> Result<(), Error> {
@@ -366,35 +302,14 @@ pub fn train_with(
     while state.iteration < total {
         let it = state.iteration + 1;
         let t0 = Instant::now();
-        let mut term_sums = [0.0f64; NUM_TERMS];
-        let (mut reward_sum, mut steps) = (0.0f64, 0usize);
-        let (mut ep_ret, mut ep_len, mut episodes) = (0.0f64, 0.0f64, 0usize);
-        pool.install(|| {
-            collect(
-                &mut venv,
-                &mut ac,
-                &mut buf,
-                cfg.ppo.gamma as f32,
-                cfg.ppo.lambda as f32,
-                cfg.ppo.reward_scale as f32,
-                &mut rng,
-                par,
-                |env, tr| {
-                    for r in env.last_results() {
-                        for (s, t) in term_sums.iter_mut().zip(r.terms) {
-                            *s += t as f64;
-                        }
-                    }
-                    reward_sum += tr.iter().map(|t| t.reward as f64).sum::<f64>();
-                    steps += tr.len();
-                    for e in env.finished() {
-                        ep_ret += e.ret as f64;
-                        ep_len += e.length as f64;
-                        episodes += 1;
-                    }
-                },
-            )
-        });
+        let Sums {
+            term_sums,
+            reward_sum,
+            steps,
+            ep_ret,
+            ep_len,
+            episodes,
+        } = pool.install(|| gather(&mut venv, &mut ac, &mut buf, &cfg, &mut rng, par));
         let t1 = Instant::now();
         let stats = pool.install(|| {
             update(
@@ -411,7 +326,6 @@ pub fn train_with(
         check_finite(it, &stats, &ac, out)?;
         curriculum.advance();
         venv.k_c = curriculum.k_c as f32;
-        let spec: RuntimeSpec = venv.params().spec.clone();
         let collect_s = (t1 - t0).as_secs_f64();
         let update_s = (t2 - t1).as_secs_f64();
         state.iteration = it;
@@ -421,56 +335,33 @@ pub fn train_with(
         samples_per_s = steps as f64 / (collect_s + update_s);
         let n = steps.max(1) as f64;
         let mean = |s: f64, k: usize| if k > 0 { s / k as f64 } else { f64::NAN };
-        let mut row = vec![
-            it.to_string(),
-            state.env_steps.to_string(),
-            format!("{:.3}", state.wall_s),
-            format!("{samples_per_s:.1}"),
-            format!("{collect_s:.4}"),
-            format!("{update_s:.4}"),
-            format!("{:.6}", reward_sum / n),
-            episodes.to_string(),
-            format!("{:.4}", mean(ep_ret, episodes)),
-            format!("{:.2}", mean(ep_len, episodes)),
-        ];
-        row.extend(term_sums.iter().map(|s| format!("{:.6}", s / n)));
         let action_std =
             ac.head.log_std.iter().map(|l| l.exp() as f64).sum::<f64>() / ac.act_dim() as f64;
-        row.extend(
-            [
-                stats.policy_loss,
-                stats.value_loss,
-                stats.entropy,
-                stats.kl,
-                stats.clip_fraction,
-                stats.grad_norm,
-                stats.learning_rate,
-                action_std,
-                curriculum.k_c,
-                stats.mirror_loss,
-            ]
-            .map(|v| format!("{v:.6e}")),
-        );
+        let row = metrics_row(&IterationFigures {
+            state: &state,
+            samples_per_s,
+            collect_s,
+            update_s,
+            reward_per_step: reward_sum / n,
+            episodes,
+            mean_return: mean(ep_ret, episodes),
+            mean_episode_length: mean(ep_len, episodes),
+            term_means: term_sums.map(|s| s / n),
+            stats: &stats,
+            action_std,
+            k_c: curriculum.k_c,
+        });
         append(&metrics, &header, &row.join(","))?;
         let policy = ac.policy(&spec, &cfg, state.iteration, state.env_steps);
         let caller_stop = after_iteration(&policy, &state, &pool);
         let stop = STOP.load(Ordering::SeqCst) || caller_stop;
         if it % cfg.ppo.checkpoint_every == 0 || it == total || stop {
             last_tracking = tracking::evaluate(&policy, model, &pool);
-            append(
-                &tracking_csv,
-                "iteration,env_steps,wall_s,e_vx,e_wz,falls",
-                &format!(
-                    "{it},{},{:.3},{:.5},{:.5},{}",
-                    state.env_steps,
-                    state.wall_s,
-                    last_tracking.e_vx,
-                    last_tracking.e_wz,
-                    last_tracking.falls
-                ),
-            )?;
+            let row = TrackingRow::new(it, state.env_steps, state.wall_s, &last_tracking);
+            crate::files::append_csv(&tracking_csv, &row)?;
             save_envs(&venv, it, &mut previous_envs)?;
-            last_ckpt = save(&ac, &adam, &state, &rng)?;
+            let ck = checkpoint(&cfg, &spec, &ac, &adam, &state, &rng);
+            last_ckpt = save_checkpoint(&ck, out)?;
         }
         if let Some(b) = &bar {
             b.set_position(it as u64);
@@ -506,6 +397,233 @@ pub fn train_with(
         tracking: last_tracking,
         samples_per_s,
     })
+}
+
+/// Sums over one iteration's rollout: reward terms, reward, steps, finished episodes.
+#[derive(Default)]
+struct Sums {
+    term_sums: [f64; NUM_TERMS],
+    reward_sum: f64,
+    steps: usize,
+    ep_ret: f64,
+    ep_len: f64,
+    episodes: usize,
+}
+
+/// Collects one iteration's rollout into `buf` (GAE included) and sums what it saw.
+fn gather(
+    venv: &mut VecEnv,
+    ac: &mut ActorCritic,
+    buf: &mut Rollout,
+    cfg: &Config,
+    rng: &mut ChaCha8Rng,
+    par: Par,
+) -> Sums {
+    let mut s = Sums::default();
+    collect(
+        venv,
+        ac,
+        buf,
+        cfg.ppo.gamma as f32,
+        cfg.ppo.lambda as f32,
+        cfg.ppo.reward_scale as f32,
+        rng,
+        par,
+        |env, tr| {
+            for r in env.last_results() {
+                for (sum, t) in s.term_sums.iter_mut().zip(r.terms) {
+                    *sum += t as f64;
+                }
+            }
+            s.reward_sum += tr.iter().map(|t| t.reward as f64).sum::<f64>();
+            s.steps += tr.len();
+            for e in env.finished() {
+                s.ep_ret += e.ret as f64;
+                s.ep_len += e.length as f64;
+                s.episodes += 1;
+            }
+        },
+    );
+    s
+}
+
+/// How a run begins: its config, networks, optimiser and counters, and where it resumes
+/// from (a resumed run) or what it was initialised from (a note for config.toml).
+struct Begun {
+    cfg: Config,
+    ac: ActorCritic,
+    adam: Adam<f32>,
+    state: TrainState,
+    resume_from: Option<PathBuf>,
+    init_note: Option<String>,
+}
+
+fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
+    Ok(match start {
+        Start::Fresh(cfg) => {
+            let (cfg, ac, adam, state) = fresh(*cfg, seed);
+            Begun {
+                cfg,
+                ac,
+                adam,
+                state,
+                resume_from: None,
+                init_note: None,
+            }
+        }
+        Start::Init { config, from } => {
+            let (cfg, _, _, state) = fresh(*config, seed);
+            let ck = Checkpoint::load(&from)?;
+            check_same_shape(&cfg, &ck.config, &from)?;
+            let mut adam = ck.adam;
+            adam.lr = cfg.ppo.learning_rate as f32;
+            let init_note = Some(format!(
+                "# initialised from {} (iteration {}, {} env steps)\n",
+                from.display(),
+                ck.state.iteration,
+                ck.state.env_steps
+            ));
+            Begun {
+                cfg,
+                ac: ck.ac,
+                adam,
+                state,
+                resume_from: None,
+                init_note,
+            }
+        }
+        Start::Resume(path) => {
+            let ck = Checkpoint::load(&path)?;
+            Begun {
+                cfg: ck.config,
+                ac: ck.ac,
+                adam: ck.adam,
+                state: ck.state,
+                resume_from: Some(path),
+                init_note: None,
+            }
+        }
+    })
+}
+
+/// The run's environments: a fresh run builds them; a resumed one restores the snapshot
+/// written with its checkpoint, so it continues exactly as an uninterrupted run would.
+fn environments(
+    cfg: &Config,
+    model: &RobotModel,
+    resume_from: Option<&Path>,
+    out: &Path,
+    iteration: usize,
+) -> Result<VecEnv, Error> {
+    let resumed = resume_from.is_some();
+    let snapshot = resumed
+        .then(|| find_env_snapshot(resume_from, out, iteration))
+        .flatten();
+    match snapshot {
+        Some(path) => {
+            let bytes = crate::files::read_bytes(&path, "cannot read environment snapshot")?;
+            VecEnv::restore(cfg, model, &bytes).map_err(|e| Error::Config {
+                file: path.display().to_string(),
+                msg: e,
+            })
+        }
+        None => {
+            if resumed {
+                eprintln!(
+                    "rhyloc: no environment snapshot for iteration {iteration} next to the checkpoint: environments start afresh"
+                );
+            }
+            Ok(VecEnv::new(cfg, model))
+        }
+    }
+}
+
+/// The checkpoint of the run as it stands (counters, learning rate and RNG position taken
+/// from the optimiser and the generator).
+fn checkpoint(
+    cfg: &Config,
+    spec: &RuntimeSpec,
+    ac: &ActorCritic,
+    adam: &Adam<f32>,
+    state: &TrainState,
+    rng: &ChaCha8Rng,
+) -> Checkpoint {
+    let mut st = state.clone();
+    st.rng_seed = rng.get_seed();
+    st.rng_stream = rng.get_stream();
+    st.rng_word_pos = rng.get_word_pos();
+    st.learning_rate = adam.lr;
+    st.adam_t = adam.t;
+    st.normalizer_count = ac.normalizer.count;
+    Checkpoint {
+        config: cfg.clone(),
+        spec: spec.clone(),
+        ac: ac.clone(),
+        adam: adam.clone(),
+        state: st,
+    }
+}
+
+/// Writes `checkpoints/iter_N`, `last.safetensors` and the run's policy file; returns the
+/// first's path.
+fn save_checkpoint(ck: &Checkpoint, out: &Path) -> Result<PathBuf, Error> {
+    let path = out
+        .join("checkpoints")
+        .join(format!("iter_{:06}.safetensors", ck.state.iteration));
+    ck.save(&path)?;
+    ck.save(&out.join(LAST_CHECKPOINT))?;
+    ck.policy().save(&out.join(POLICY_FILE))?;
+    Ok(path)
+}
+
+/// What one iteration's metrics.csv row reports (order: [`metrics_header`]).
+struct IterationFigures<'a> {
+    state: &'a TrainState,
+    samples_per_s: f64,
+    collect_s: f64,
+    update_s: f64,
+    reward_per_step: f64,
+    episodes: usize,
+    mean_return: f64,
+    mean_episode_length: f64,
+    term_means: [f64; NUM_TERMS],
+    stats: &'a crate::ppo::UpdateStats,
+    action_std: f64,
+    k_c: f64,
+}
+
+fn metrics_row(f: &IterationFigures) -> Vec<String> {
+    let st = f.state;
+    let mut row = vec![
+        st.iteration.to_string(),
+        st.env_steps.to_string(),
+        format!("{:.3}", st.wall_s),
+        format!("{:.1}", f.samples_per_s),
+        format!("{:.4}", f.collect_s),
+        format!("{:.4}", f.update_s),
+        format!("{:.6}", f.reward_per_step),
+        f.episodes.to_string(),
+        format!("{:.4}", f.mean_return),
+        format!("{:.2}", f.mean_episode_length),
+    ];
+    row.extend(f.term_means.iter().map(|m| format!("{m:.6}")));
+    let s = f.stats;
+    row.extend(
+        [
+            s.policy_loss,
+            s.value_loss,
+            s.entropy,
+            s.kl,
+            s.clip_fraction,
+            s.grad_norm,
+            s.learning_rate,
+            f.action_std,
+            f.k_c,
+            s.mirror_loss,
+        ]
+        .map(|v| format!("{v:.6e}")),
+    );
+    row
 }
 
 fn nan_error(iteration: usize, what: &str, out: &Path) -> Error {

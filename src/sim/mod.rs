@@ -195,6 +195,9 @@ fn shape_of(s: &robot::Shape) -> SharedShape {
 
 impl Sim {
     /// Builds the robot standing in pose `q_ref` with its feet on `terrain` near the origin.
+    /// Long because it is the one place that turns the robot model into rapier objects
+    /// (ground, trunk and links with their mass properties, the multibody's joints and
+    /// armature, colliders and groups), in the order rapier needs them.
     pub fn new(model: &RobotModel, cfg: &SimConfig, terrain: Terrain) -> Sim {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -cfg.gravity_m_s2 as f32);

@@ -1,0 +1,34 @@
+//! `rhyloc bench`: simulator, environment, PPO and inference speed on this machine.
+
+use rhyloc::config::{Config, SimConfig};
+use rhyloc::{Error, bench, report};
+
+use super::{load_robot, sim_config};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub robot: super::RobotArg,
+    /// rapier solver iterations per physics step
+    #[arg(long, default_value_t = SimConfig::default().solver_iterations)]
+    pub solver_iterations: usize,
+    /// Print one JSON object instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> Result<(), Error> {
+    let Args {
+        robot: super::RobotArg { urdf },
+        solver_iterations,
+        json,
+    } = args;
+    let cfg = Config {
+        sim: sim_config(solver_iterations)?,
+        ..Config::default()
+    };
+    let model = load_robot(urdf)?;
+    let report = bench::run(&model, &cfg);
+    report::print(&report, json);
+    Ok(())
+}

@@ -1,0 +1,49 @@
+//! `rhyloc bench-walk`: time to walk, and to trot, training the walking task from scratch.
+
+use std::path::PathBuf;
+
+use rhyloc::config::Config;
+use rhyloc::{Error, report};
+
+use super::{check_range, load_robot};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Task configuration [default: configs/walk_trot_mirror05.toml, bundled] (it learned
+    /// the trot as well on the simulator before the multibody: docs/notebook.md)
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Budget of training wall time (minutes)
+    #[arg(long, default_value_t = 30.0)]
+    pub minutes: f64,
+    /// Output folder (the run's files and walk_curve.csv)
+    #[arg(long, default_value = "runs/bench-walk")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub robot: super::RobotArg,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> Result<(), Error> {
+    let Args {
+        config,
+        seed,
+        minutes,
+        out,
+        robot: super::RobotArg { urdf },
+        json,
+    } = args;
+    check_range("--minutes", minutes, 0.001, 600.0, " min")?;
+    let cfg = match &config {
+        Some(path) => Config::load(path)?,
+        None => rhyloc::bundled::walk_config()?,
+    };
+    let model = load_robot(urdf)?;
+    let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
+    report::print(&r, json);
+    Ok(())
+}

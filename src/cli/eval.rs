@@ -1,0 +1,98 @@
+//! `rhyloc eval`: a policy's tracking, falls and trot score, its figures (`--out`), a run's
+//! learning curves (`--run`), or a sweep's gait-verdict table (`--sweep`).
+
+use std::path::PathBuf;
+
+use rhyloc::config::TerrainKind;
+use rhyloc::eval::protocol::{EVAL_SEED, Protocol};
+use rhyloc::policy::Policy;
+use rhyloc::sim::parallel::pinned_pool;
+use rhyloc::{Error, report};
+
+use super::{check_range, load_robot};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A policy file, or a checkpoint written by `rhyloc train`
+    #[arg(long, required_unless_present_any = ["run", "sweep"], conflicts_with_all = ["run", "sweep"])]
+    pub checkpoint: Option<PathBuf>,
+    /// A training run's folder (repeatable): learning curves of its checkpoints
+    #[arg(long, conflicts_with = "sweep")]
+    pub run: Vec<PathBuf>,
+    /// A folder written by `rhyloc sweep`: the gait verdict of every job's final
+    /// checkpoint, tabulated per mode (sweep.csv, sweep_runs.csv, sweep.png)
+    #[arg(long)]
+    pub sweep: Option<PathBuf>,
+    /// Write CSV + PNG figures here (command tracking, gait verdict, foot trajectory,
+    /// stride; or learning curves with --run)
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Ground: flat or hills (the tracking evaluation; --out, --run and --sweep use
+    /// their own fixed episodes, so these four flags are refused with them)
+    #[arg(long, default_value = "flat", conflicts_with_all = ["out", "run", "sweep"])]
+    pub terrain: TerrainKind,
+    /// Push the robot as in training (every 3 s, 20–50 N, 0.2 s)
+    #[arg(long, conflicts_with_all = ["out", "run", "sweep"])]
+    pub pushes: bool,
+    /// Episode length (s)
+    #[arg(long, default_value_t = 10.0, conflicts_with_all = ["out", "run", "sweep"])]
+    pub seconds: f64,
+    /// Seed of the hills, the pushes and the start states; more seeds, more episodes to
+    /// count falls over [default: 12345, the learning curves' seed]
+    #[arg(long, conflicts_with_all = ["out", "run", "sweep"])]
+    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub robot: super::RobotArg,
+    /// Print one JSON object (with every episode) instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> Result<(), Error> {
+    let Args {
+        checkpoint,
+        run,
+        sweep,
+        out,
+        terrain,
+        pushes,
+        seconds,
+        seed,
+        robot: super::RobotArg { urdf },
+        json,
+    } = args;
+    check_range("--seconds", seconds, 2.0, 3600.0, "")?;
+    if let Some(dir) = sweep {
+        let out = out.unwrap_or_else(|| dir.clone());
+        let model = load_robot(urdf)?;
+        let t = rhyloc::eval::sweep_table::sweep_table(&dir, &out, &model, &pinned_pool(0))?;
+        report::print(&t, json);
+        return Ok(());
+    }
+    if !run.is_empty() {
+        let out = out.unwrap_or_else(|| PathBuf::from("eval"));
+        report::print(&rhyloc::eval::figures::learning_curves(&run, &out)?, json);
+        return Ok(());
+    }
+    let checkpoint = checkpoint.expect("clap requires --checkpoint without --run or --sweep");
+    let policy = Policy::load(&checkpoint)?;
+    let model = load_robot(urdf)?;
+    if let Some(why) = policy.spec.mismatch(&model) {
+        return Err(Error::invalid(
+            "--checkpoint",
+            format!("{}: {why}", checkpoint.display()),
+        ));
+    }
+    let pool = pinned_pool(0);
+    if let Some(out) = out {
+        let f = rhyloc::eval::figures::policy_figures(&policy, &model, &out, &pool)?;
+        report::print(&f, json);
+        return Ok(());
+    }
+    let protocol = Protocol::eval().with(terrain, pushes, seconds, seed.unwrap_or(EVAL_SEED));
+    report::print(
+        &rhyloc::eval::evaluate(&policy, &model, &protocol, &pool),
+        json,
+    );
+    Ok(())
+}
