@@ -354,10 +354,12 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     assert_ne!(a, b);
     assert_eq!(a, per_episode("1"));
     std::fs::remove_dir_all(&dir).ok();
-    fails_with(
-        &["eval", "--checkpoint", "no.safetensors"],
-        "no.safetensors: cannot read policy",
-    );
+    for flag in ["--checkpoint", "--policy"] {
+        fails_with(
+            &["eval", flag, "no.safetensors"],
+            "no.safetensors: cannot read policy",
+        );
+    }
     fails_with(
         &["eval", "--checkpoint", "no.safetensors", "--seconds", "1"],
         "--seconds: must be in [2, 3600], got 1",

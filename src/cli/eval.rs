@@ -13,8 +13,8 @@ use super::{check_range, load_robot};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A policy file, or a checkpoint written by `rhyloc train`
-    #[arg(long, required_unless_present_any = ["run", "sweep"], conflicts_with_all = ["run", "sweep"])]
+    /// A policy file, or a checkpoint written by `rhyloc train` (also `--policy`)
+    #[arg(long, visible_alias = "policy", required_unless_present_any = ["run", "sweep"], conflicts_with_all = ["run", "sweep"])]
     pub checkpoint: Option<PathBuf>,
     /// A training run's folder (repeatable): learning curves of its checkpoints
     #[arg(long, conflicts_with = "sweep")]
