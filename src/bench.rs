@@ -59,8 +59,9 @@ pub struct BenchReport {
     pub policy_infer_us: f64,
 }
 
-/// Median seconds of one PPO update at the paper's size, and median µs of one inference.
-pub fn ppo_figures(threads: usize) -> (f64, f64) {
+/// Median seconds of one PPO update at the paper's size, and median µs of one inference of
+/// the deployed policy ([`crate::policy::Policy::act`]) for `model`.
+pub fn ppo_figures(model: &RobotModel, threads: usize) -> (f64, f64) {
     use crate::nn::{Activation, Adam};
     use crate::ppo::{ActorCritic, PpoConfig, Rollout, update};
     let cfg = PpoConfig::default();
@@ -95,15 +96,18 @@ pub fn ppo_figures(threads: usize) -> (f64, f64) {
         })
         .collect();
     let update_s = median(times);
-    let mut s = crate::ppo::actor_critic::ActScratch::default();
+    let config = Config::default();
+    let spec = crate::policy::RuntimeSpec::new(&config, model);
+    let policy = ac.policy(&spec, &config, 0, 0);
+    let mut s = crate::policy::ActScratch::default();
     let obs: Vec<f32> = (0..60).map(|k| (k as f32 * 0.37).sin()).collect();
     for _ in 0..200 {
-        ac.act_mean(&obs, &mut s);
+        policy.act(&obs, &mut s);
     }
     let infer = (0..2000)
         .map(|_| {
             let t = Instant::now();
-            std::hint::black_box(ac.act_mean(std::hint::black_box(&obs), &mut s));
+            std::hint::black_box(policy.act(std::hint::black_box(&obs), &mut s));
             t.elapsed().as_secs_f64() * 1e6
         })
         .collect();
@@ -220,7 +224,7 @@ pub fn run(model: &RobotModel, full: &Config) -> BenchReport {
         ..full.clone()
     };
     let (env_rate, non_physics) = env_steps(model, &env_cfg);
-    let (ppo_update_s, policy_infer_us) = ppo_figures(0);
+    let (ppo_update_s, policy_infer_us) = ppo_figures(model, 0);
     BenchReport {
         physics_step_us: trot_us,
         physics_step_us_stand: stand_us,

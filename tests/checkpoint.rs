@@ -59,7 +59,7 @@ fn a_checkpoint_of_another_shape_is_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("obs_dim 48") && e.contains("obs_dim 60"), "{e}");
-    let agreeing = edit_header(&bytes, r#"\"obs_dim\":48"#, r#"\"obs_dim\":60"#);
+    let agreeing = common::rewrite_header(&bytes, |h| h["policy"]["obs_dim"] = 60.into());
     let e = Checkpoint::from_bytes(&agreeing, "runs/x/last.safetensors")
         .unwrap_err()
         .to_string();
@@ -77,17 +77,6 @@ fn a_checkpoint_of_another_shape_is_refused() {
 }
 
 /// Replaces `from` by `to` (same length) in the safetensors header of `bytes`.
-fn edit_header(bytes: &[u8], from: &str, to: &str) -> Vec<u8> {
-    assert_eq!(from.len(), to.len(), "the header keeps its length");
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
-    assert!(header.contains(from), "{from} not in {header}");
-    let mut out = bytes[..8].to_vec();
-    out.extend_from_slice(header.replacen(from, to, 1).as_bytes());
-    out.extend_from_slice(&bytes[8 + n..]);
-    out
-}
-
 #[test]
 fn a_header_that_disagrees_with_its_config_or_names_an_unknown_activation_is_refused() {
     let mut cfg = Config::default();
@@ -96,13 +85,7 @@ fn a_header_that_disagrees_with_its_config_or_names_an_unknown_activation_is_ref
     let act = cfg.env.mode.act_dim();
     let bytes = checkpoint(cfg, obs).to_bytes().unwrap();
     assert!(Checkpoint::from_bytes(&bytes, "ok").is_ok());
-    // rhyloc's header is a JSON string inside the safetensors JSON header, so its quotes
-    // appear escaped once, and the stored TOML's quotes twice.
-    let wrong_dim = edit_header(
-        &bytes,
-        &format!(r#"\"act_dim\":{act}"#),
-        &format!(r#"\"act_dim\":{}"#, act + 1),
-    );
+    let wrong_dim = common::rewrite_header(&bytes, |h| h["policy"]["act_dim"] = (act + 1).into());
     let e = Checkpoint::from_bytes(&wrong_dim, "c.safetensors")
         .unwrap_err()
         .to_string();
@@ -112,11 +95,13 @@ fn a_header_that_disagrees_with_its_config_or_names_an_unknown_activation_is_ref
             && e.contains(&format!("act_dim {act}")),
         "{e}"
     );
-    let unknown = edit_header(
-        &bytes,
-        r#"activation = \\\"elu\\\""#,
-        r#"activation = \\\"elx\\\""#,
-    );
+    let unknown = common::rewrite_header(&bytes, |h| {
+        let config = h["policy"]["config"].as_str().unwrap();
+        assert!(config.contains(r#"activation = "elu""#), "{config}");
+        h["policy"]["config"] = config
+            .replace(r#"activation = "elu""#, r#"activation = "elx""#)
+            .into();
+    });
     let e = Checkpoint::from_bytes(&unknown, "c.safetensors")
         .unwrap_err()
         .to_string();

@@ -311,28 +311,10 @@ fn policy_files_and_checkpoints_are_told_apart() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Replaces rhyloc's JSON header inside a safetensors file.
-fn rewrite_header(bytes: &[u8], f: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let mut outer: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
-    let inner = outer["__metadata__"]["rhyloc"].as_str().unwrap();
-    let mut h: serde_json::Value = serde_json::from_str(inner).unwrap();
-    f(&mut h);
-    outer["__metadata__"]["rhyloc"] = serde_json::Value::String(h.to_string());
-    let mut text = outer.to_string();
-    while !text.len().is_multiple_of(8) {
-        text.push(' ');
-    }
-    let mut out = (text.len() as u64).to_le_bytes().to_vec();
-    out.extend_from_slice(text.as_bytes());
-    out.extend_from_slice(&bytes[8 + n..]);
-    out
-}
-
 #[test]
 fn a_first_format_checkpoint_still_reads_as_a_checkpoint_and_as_a_policy() {
     let ck = common::checkpoint(rhyloc::config::Config::default(), 60);
-    let v1 = rewrite_header(&ck.to_bytes().unwrap(), |h| {
+    let v1 = common::rewrite_header(&ck.to_bytes().unwrap(), |h| {
         let p = h["policy"].clone();
         let mut ts = h["train_state"].clone();
         ts["normalizer_count"] = p["normalizer_count"].clone();
@@ -357,7 +339,7 @@ fn a_first_format_checkpoint_still_reads_as_a_checkpoint_and_as_a_policy() {
 fn a_policy_header_that_disagrees_with_its_tensors_or_config_is_refused() {
     let ck = common::checkpoint(rhyloc::config::Config::default(), 60);
     let bytes = ck.policy().to_bytes().unwrap();
-    let bigger = rewrite_header(&bytes, |h| {
+    let bigger = common::rewrite_header(&bytes, |h| {
         h["hidden"] = serde_json::json!([256, 256, 64]);
     });
     let e = Policy::from_bytes(&bigger, "p.safetensors")
@@ -367,12 +349,12 @@ fn a_policy_header_that_disagrees_with_its_tensors_or_config_is_refused() {
         e.starts_with("p.safetensors: header says") && e.contains("hidden [256, 256, 64]"),
         "{e}"
     );
-    let unknown = rewrite_header(&bytes, |h| h["activation"] = "relu6".into());
+    let unknown = common::rewrite_header(&bytes, |h| h["activation"] = "relu6".into());
     let e = Policy::from_bytes(&unknown, "p.safetensors")
         .unwrap_err()
         .to_string();
     assert!(e.contains("activation 'relu6' is not one of"), "{e}");
-    let odd = rewrite_header(&bytes, |h| h["format"] = "rhyloc-policy-9".into());
+    let odd = common::rewrite_header(&bytes, |h| h["format"] = "rhyloc-policy-9".into());
     let e = Policy::from_bytes(&odd, "p.safetensors")
         .unwrap_err()
         .to_string();

@@ -208,6 +208,7 @@ impl Estimator {
     }
 }
 
-fn leg(v: &[f64; 12], l: usize) -> [f64; JOINTS_PER_LEG] {
+/// Leg `l`'s three entries of a 12-vector in joint order.
+pub fn leg(v: &[f64; 12], l: usize) -> [f64; JOINTS_PER_LEG] {
     [v[3 * l], v[3 * l + 1], v[3 * l + 2]]
 }

@@ -329,7 +329,7 @@ impl Estimation {
         let r = quat_of(imu);
         let q = to_f64(&f.q_rad);
         let h0 = -(0..NUM_LEGS)
-            .map(|l| (r * kin.foot_pos_body(l, [q[3 * l], q[3 * l + 1], q[3 * l + 2]])).z)
+            .map(|l| (r * kin.foot_pos_body(l, estimator::leg(&q, l))).z)
             .sum::<f64>()
             / NUM_LEGS as f64;
         let cfg = EstimatorConfig::default;

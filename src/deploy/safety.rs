@@ -117,7 +117,6 @@ impl Safety {
     /// An encoder whose reading has not changed for [`STUCK_ENCODER_PERIODS`].
     fn stuck_encoder(&mut self, f: &SensorFrame) -> Option<String> {
         let prev = self.last_frame.as_ref()?;
-        let names = joint_names();
         let mut fault = None;
         for (j, same) in self.same_q.iter_mut().enumerate() {
             *same = if f.q_rad[j] == prev.q_rad[j] {
@@ -128,7 +127,9 @@ impl Safety {
             if *same >= STUCK_ENCODER_PERIODS && fault.is_none() {
                 fault = Some(format!(
                     "encoder {} stuck at {:.3} rad for {} periods",
-                    names[j], f.q_rad[j], *same
+                    joint_names()[j],
+                    f.q_rad[j],
+                    *same
                 ));
             }
         }

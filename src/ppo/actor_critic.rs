@@ -122,14 +122,6 @@ impl ActorCritic {
         }
     }
 
-    /// The actor's mean for one raw observation (what a deployed policy computes).
-    pub fn act_mean<'a>(&self, obs: &[f32], s: &'a mut ActScratch) -> &'a [f32] {
-        s.obs_norm.resize(self.obs_dim(), 0.0);
-        self.normalizer.apply(obs, &mut s.obs_norm);
-        self.actor.forward(&s.obs_norm, 1, &mut s.actor, Par::Seq);
-        &s.actor.out
-    }
-
     /// V(s) for `n` raw observations.
     pub fn values(&self, obs: &[f32], n: usize, s: &mut ActScratch, par: Par) -> Vec<f32> {
         s.obs_norm.resize(n * self.obs_dim(), 0.0);

@@ -56,3 +56,22 @@ pub fn checkpoint(cfg: Config, obs_dim: usize) -> Checkpoint {
         adam,
     }
 }
+
+/// Replaces rhyloc's JSON header inside a safetensors file.
+#[allow(dead_code)] // not every test crate edits headers
+pub fn rewrite_header(bytes: &[u8], f: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let mut outer: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
+    let inner = outer["__metadata__"]["rhyloc"].as_str().unwrap();
+    let mut h: serde_json::Value = serde_json::from_str(inner).unwrap();
+    f(&mut h);
+    outer["__metadata__"]["rhyloc"] = serde_json::Value::String(h.to_string());
+    let mut text = outer.to_string();
+    while !text.len().is_multiple_of(8) {
+        text.push(' ');
+    }
+    let mut out = (text.len() as u64).to_le_bytes().to_vec();
+    out.extend_from_slice(text.as_bytes());
+    out.extend_from_slice(&bytes[8 + n..]);
+    out
+}
