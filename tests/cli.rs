@@ -437,6 +437,34 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
 const THRESHOLD: f64 = rhyloc::bench_walk::THRESHOLD_MPS;
 
 #[test]
+fn export_policy_file_round_trips_and_refuses_bad_input() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-policy-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("p.safetensors");
+    let o = out.to_str().unwrap();
+    succeeds(&[
+        "export",
+        "--policy",
+        "assets/policies/rhy_inc.safetensors",
+        "--policy-file",
+        o,
+    ]);
+    let shipped =
+        rhyloc::policy::Policy::load(std::path::Path::new("assets/policies/rhy_inc.safetensors"))
+            .unwrap();
+    assert_eq!(rhyloc::policy::Policy::load(&out).unwrap(), shipped);
+    fails_with(
+        &["export", "--policy", "no.safetensors", "--policy-file", o],
+        "no.safetensors: cannot read policy",
+    );
+    fails_with(
+        &["export", "--policy", "assets/policies/rhy_inc.safetensors"],
+        "--onnx",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn export_writes_onnx_and_parity_vectors_and_refuses_bad_input() {
     let dir = std::env::temp_dir().join(format!("rhyloc-export-cli-{}", std::process::id()));
     train_quick(&dir, "1");
@@ -481,6 +509,10 @@ fn deploy_refuses_bad_input_in_one_line() {
     fails_with(
         &["deploy", "--sim", "--policy", "no.safetensors"],
         "no.safetensors: cannot read policy",
+    );
+    fails_with(
+        &["deploy", "--sim", "--estimator", "oracle"],
+        "invalid value 'oracle' for '--estimator",
     );
     fails_with(
         &[
