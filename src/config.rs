@@ -9,6 +9,7 @@ use crate::action::ActionMode;
 use crate::error::Error;
 use crate::nn::Activation;
 use crate::reward::{NUM_TERMS, TERM_NAMES, TERMS};
+use crate::schedule::Schedule;
 
 /// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -300,7 +301,8 @@ impl TerrainConfig {
     }
 }
 
-/// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[ppo]`, `[sim]`.
+/// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[ppo]`, `[sim]`, and
+/// `[schedule]` for what changes over the run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -309,6 +311,8 @@ pub struct Config {
     pub curriculum: CurriculumConfig,
     pub ppo: PpoConfig,
     pub sim: SimConfig,
+    #[serde(skip_serializing_if = "Schedule::is_empty")]
+    pub schedule: Schedule,
 }
 
 /// The MDP around the simulator (docs/spec.md §4).
@@ -550,6 +554,12 @@ impl<'de> Deserialize<'de> for RewardWeights {
 pub struct CurriculumConfig {
     pub k_c0: f64,
     pub k_d: f64,
+    /// k_c advances only after an iteration whose forward-velocity reward (term 1) per step
+    /// reached this share of the term's weight, and steps back (k_c ← k_c^{1/k_d}, not below
+    /// k_c0) otherwise, as legged_gym's performance-gated curricula level up and down: the
+    /// gait terms then cannot outgrow walking. 0 = the paper's rule, every iteration.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub tracking_gate: f64,
 }
 
 impl Default for CurriculumConfig {
@@ -557,6 +567,7 @@ impl Default for CurriculumConfig {
         CurriculumConfig {
             k_c0: 0.3,
             k_d: 0.997,
+            tracking_gate: 0.0,
         }
     }
 }
@@ -603,9 +614,84 @@ impl Config {
         self.reward.validate(file)?;
         check_range(file, "curriculum.k_c0", self.curriculum.k_c0, 0.0, 1.0)?;
         check_range(file, "curriculum.k_d", self.curriculum.k_d, 0.0, 1.0)?;
+        check_range(
+            file,
+            "curriculum.tracking_gate",
+            self.curriculum.tracking_gate,
+            0.0,
+            1.0,
+        )?;
+        if self.curriculum.tracking_gate > 0.0 && self.schedule.k_c.is_some() {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: "curriculum.tracking_gate gates the rule k_c ← k_c^k_d, which schedule.k_c replaces: use one of them".into(),
+            });
+        }
         let samples = (self.ppo.num_steps * self.env.num_envs) as f64;
         self.ppo.validate(file, samples)?;
-        self.sim.validate(file)
+        self.sim.validate(file)?;
+        self.validate_schedule(file)
+    }
+
+    /// Each curve's points and values, in the ranges of the constant it replaces.
+    fn validate_schedule(&self, file: &str) -> Result<(), Error> {
+        let s = &self.schedule;
+        let bad = |key: &str, msg: String| Error::Config {
+            file: file.into(),
+            msg: format!("schedule.{key}: {msg}"),
+        };
+        let curves = [
+            ("k_c", &s.k_c, 0.0, 1.0),
+            ("entropy_coef", &s.entropy_coef, 0.0, 1.0),
+            ("learning_rate", &s.learning_rate, 1e-7, 1.0),
+            ("mirror_loss_coef", &s.mirror_loss_coef, 0.0, 100.0),
+        ];
+        for (key, curve, lo, hi) in curves {
+            if let Some(why) = curve.as_ref().and_then(|c| c.problem(lo, hi)) {
+                return Err(bad(key, why));
+            }
+        }
+        for (name, curve) in &s.reward_weights {
+            if !TERM_NAMES.contains(&name.as_str()) {
+                return Err(bad(
+                    &format!("reward_weights.{name}"),
+                    format!("no such reward term; allowed {}", TERM_NAMES.join(", ")),
+                ));
+            }
+            if let Some(why) = curve.problem(-1e3, 1e3) {
+                return Err(bad(&format!("reward_weights.{name}"), why));
+            }
+        }
+        if s.learning_rate.is_some() && self.ppo.desired_kl > 0.0 {
+            return Err(bad(
+                "learning_rate",
+                format!(
+                    "a scheduled rate needs ppo.desired_kl = 0 (it is {}: the rate would adapt)",
+                    self.ppo.desired_kl
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The settings in force at `x` on the schedule's axis ([`Schedule::progress`]): this
+    /// config with every scheduled PPO coefficient and reward weight set to its curve's
+    /// value (k_c is the trainer's: [`Schedule::k_c`]).
+    pub fn at(&self, x: f64) -> Config {
+        let mut c = self.clone();
+        let s = &self.schedule;
+        let set = |v: &mut f64, curve: &Option<crate::schedule::Curve>| {
+            if let Some(curve) = curve {
+                *v = curve.at(x);
+            }
+        };
+        set(&mut c.ppo.entropy_coef, &s.entropy_coef);
+        set(&mut c.ppo.learning_rate, &s.learning_rate);
+        set(&mut c.ppo.mirror_loss_coef, &s.mirror_loss_coef);
+        for (name, curve) in &s.reward_weights {
+            c.reward.weights.set(name, curve.at(x));
+        }
+        c
     }
 
     /// The `[env]` tables, whose bounds depend on `[sim]` (time step, terrain size, the
@@ -901,5 +987,65 @@ mod tests {
                 .to_string()
                 .contains("sim.kp = NaN")
         );
+    }
+
+    #[test]
+    fn a_schedule_sets_the_values_of_its_curves_and_nothing_else() {
+        let text = "[ppo]\ndesired_kl = 0.0\nentropy_coef = 0.003\n\
+                    [schedule]\nover = \"iterations\"\n\
+                    entropy_coef = [[0, 0.01], [10, 0.002]]\n\
+                    learning_rate = [[5, 1e-3], [15, 2e-4]]\n\
+                    [schedule.reward_weights]\nfoot_slip = [[0, -0.07], [4, -0.4]]\n";
+        let c = Config::parse(text, "s.toml").unwrap();
+        let at = c.at(5.0);
+        // entropy 0.01 → 0.002 over 10 iterations: 0.006 at 5 (by hand).
+        assert!((at.ppo.entropy_coef - 0.006).abs() < 1e-12);
+        assert_eq!(at.ppo.learning_rate, 1e-3);
+        assert!((c.at(10.0).ppo.learning_rate - 6e-4).abs() < 1e-12);
+        assert_eq!(at.reward.weights.get("foot_slip"), Some(-0.4));
+        assert!((c.at(1.0).reward.weights.get("foot_slip").unwrap() + 0.1525).abs() < 1e-12);
+        // Everything not scheduled keeps the config's value.
+        assert_eq!(at.ppo.mirror_loss_coef, c.ppo.mirror_loss_coef);
+        assert_eq!(
+            at.reward.weights.get("balance"),
+            c.reward.weights.get("balance")
+        );
+        assert_eq!(c.schedule.progress(7, 1000), 7.0);
+        // A written config keeps its schedule, and one without leaves the table out.
+        let back = Config::parse(&toml::to_string(&c).unwrap(), "back").unwrap();
+        assert_eq!(back, c);
+        assert!(
+            !toml::to_string(&Config::default())
+                .unwrap()
+                .contains("schedule")
+        );
+    }
+
+    #[test]
+    fn bad_schedules_name_the_curve_and_the_problem() {
+        let e = |body: &str| {
+            Config::parse(body, "s.toml")
+                .map(|_| String::new())
+                .unwrap_or_else(|e| e.to_string())
+        };
+        assert_eq!(
+            e("[schedule]\nk_c = [[0, 0.1], [0, 0.5]]\n"),
+            "s.toml: schedule.k_c: point 1: x = 0 must exceed the previous point's 0"
+        );
+        assert!(
+            e("[schedule]\nk_c = [[0, 1.5]]\n")
+                .contains("schedule.k_c: point 0: value 1.5 is outside 0 ..= 1")
+        );
+        assert!(e("[schedule]\nk_c = []\n").contains("at least one"));
+        assert!(e("[schedule]\nover = \"epochs\"\n").contains("unknown variant `epochs`"));
+        assert!(e("[schedule]\nkc = [[0, 0.1]]\n").contains("unknown field `kc`"));
+        assert!(
+            e("[schedule.reward_weights]\nfoot_slipp = [[0, -0.4]]\n")
+                .contains("schedule.reward_weights.foot_slipp: no such reward term")
+        );
+        assert!(
+            e("[schedule]\nlearning_rate = [[0, 1e-3]]\n").contains("needs ppo.desired_kl = 0")
+        );
+        assert!(e("[schedule]\nentropy_coef = [[-1, 0.1]]\n").contains("finite and ≥ 0"));
     }
 }

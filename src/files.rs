@@ -93,3 +93,25 @@ pub fn round_to(x: f64, decimals: i32) -> f64 {
     let s = 10f64.powi(decimals);
     (x * s).round() / s
 }
+
+/// Keeps the header and the rows whose first column (an iteration) is at most `iteration`
+/// of a per-iteration CSV file (a resumed run rewrites what came after its checkpoint); a
+/// missing file is left missing.
+pub fn truncate_csv(path: &Path, iteration: usize) -> Result<(), Error> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| {
+            *i == 0
+                || l.split(',')
+                    .next()
+                    .and_then(|v| v.parse::<usize>().ok())
+                    .is_some_and(|it| it <= iteration)
+        })
+        .map(|(_, l)| l)
+        .collect();
+    write_atomic(path, (kept.join("\n") + "\n").as_bytes())
+}

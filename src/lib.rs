@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Module map (kept in sync with docs/code-map.md):
-//! - [`config`]: configuration structs, docs/spec.md defaults, range checks
+//! - [`config`]: configuration structs, docs/spec.md defaults, range checks;
+//!   [`schedule`]: what a config changes over a run (piecewise-linear curves)
 //! - [`robot`]: the robot model, its URDF loader, the bundled robot
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
 //!   and parallel stepping of many worlds
@@ -26,11 +27,13 @@
 //! - [`export`]: the actor as ONNX with its runtime contract and parity vectors
 //! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
+//! - [`bar`]: the bar a deployable policy has to pass (`eval --bar`, `bar_curve.csv`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
 //! - [`error`], [`files`], [`report`]: the error type, file reading and atomic writing,
 //!   command reports as text or JSON
 
 pub mod action;
+pub mod bar;
 pub mod bench;
 pub mod bench_walk;
 pub mod bundled;
@@ -49,6 +52,7 @@ pub mod reward;
 pub mod rhythm;
 pub mod robot;
 pub mod scenario;
+pub mod schedule;
 pub mod sim;
 pub mod sweep;
 

@@ -9,6 +9,8 @@ use rapier3d::math::Vector;
 use crate::robot::{NUM_JOINTS, NUM_LEGS};
 
 pub const NUM_TERMS: usize = 15;
+/// Index of term 1, forward-velocity tracking, in [`TERMS`] (the curriculum's gate reads it).
+pub const FORWARD_VELOCITY: usize = 0;
 
 /// One reward term.
 pub struct Term {

@@ -434,6 +434,169 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
     );
 }
 
+/// A schedule over iterations: the values each iteration used (metrics.csv), by hand from
+/// the curves; a reward weight scheduled to 0 zeroes its term; a resumed run follows the
+/// schedule as an uninterrupted one does.
+#[test]
+fn train_follows_its_schedule_and_resumes_on_it() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-schedule-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("schedule.toml");
+    std::fs::write(
+        &config,
+        "[env]\nmode = \"rhy_inc\"\nnum_envs = 32\nhills_fraction = 0.0\n\
+         [ppo]\nnum_steps = 8\ncheckpoint_every = 2\ndesired_kl = 0.0\n\
+         [schedule]\nover = \"iterations\"\n\
+         k_c = [[0, 0.2], [4, 0.6]]\n\
+         entropy_coef = [[1, 0.01], [3, 0.0]]\n\
+         learning_rate = [[0, 1e-3], [4, 2e-4]]\n\
+         mirror_loss_coef = [[0, 0.0], [2, 1.0]]\n\
+         [schedule.reward_weights]\nfoot_slip = [[0, 0.0], [1, 0.0], [2, -0.4]]\n",
+    )
+    .unwrap();
+    let c = config.to_str().unwrap();
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["train", "--quiet", "--eval-every", "0", "--out"];
+        args.push(out.to_str().unwrap());
+        args.extend(extra);
+        succeeds(&args);
+    };
+    let straight = dir.join("straight");
+    run(&straight, &["--config", c, "--iterations", "4"]);
+    let column = |d: &std::path::Path, name: &str| -> Vec<f64> {
+        let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let k = header.iter().position(|h| *h == name).expect(name);
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+            .collect()
+    };
+    let close = |got: Vec<f64>, want: [f64; 4], name: &str| {
+        for (g, w) in got.iter().zip(want) {
+            assert!(
+                (g - w).abs() <= 1e-6 * w.abs().max(1e-3),
+                "{name}: {got:?}, want {want:?}"
+            );
+        }
+        assert_eq!(got.len(), 4, "{name}");
+    };
+    // Iteration i runs at x = i − 1 (iterations completed before it).
+    close(
+        column(&straight, "entropy_coef"),
+        [0.01, 0.01, 0.005, 0.0],
+        "entropy",
+    );
+    close(
+        column(&straight, "learning_rate"),
+        [1e-3, 8e-4, 6e-4, 4e-4],
+        "lr",
+    );
+    close(
+        column(&straight, "mirror_loss_coef"),
+        [0.0, 0.5, 1.0, 1.0],
+        "mirror",
+    );
+    // k_c as logged is the factor after the iteration, for the next: x = i.
+    close(column(&straight, "k_c"), [0.3, 0.4, 0.5, 0.6], "k_c");
+    let slip = column(&straight, "reward_foot_slip");
+    assert_eq!(
+        &slip[..2],
+        &[0.0, 0.0],
+        "weight 0 in iterations 1 and 2: {slip:?}"
+    );
+    assert!(slip[2] < 0.0 && slip[3] < 0.0, "{slip:?}");
+    let mirror = column(&straight, "mirror_loss");
+    assert_eq!(mirror[0], 0.0);
+    assert!(mirror[1] > 0.0, "{mirror:?}");
+
+    let resumed = dir.join("resumed");
+    run(&resumed, &["--config", c, "--iterations", "2"]);
+    let ck = resumed.join("last.safetensors");
+    run(
+        &resumed,
+        &["--resume", ck.to_str().unwrap(), "--iterations", "4"],
+    );
+    for name in [
+        "entropy_coef",
+        "learning_rate",
+        "k_c",
+        "policy_loss",
+        "mean_reward",
+    ] {
+        assert_eq!(column(&resumed, name), column(&straight, name), "{name}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--eval-every` measures the deployment bar into bar_curve.csv (read back with its own
+/// row type); `--minutes` ends the run at the first iteration past the budget.
+#[test]
+fn train_writes_the_bar_curve_and_stops_at_its_budget() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-bar-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.to_str().unwrap();
+    let base = [
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--quiet",
+        "--out",
+        d,
+    ];
+    // Every iteration is past the tiny interval: one measurement after each.
+    let mut args = base.to_vec();
+    args.extend(["--iterations", "2", "--eval-every", "0.00001"]);
+    succeeds(&args);
+    let rows: Vec<rhyloc::bar::BarRow> =
+        rhyloc::files::read_csv(&dir.join(rhyloc::bar::CURVE_FILE), "curve").unwrap();
+    assert_eq!(rows.iter().map(|r| r.iteration).collect::<Vec<_>>(), [1, 2]);
+    let hills = rhyloc::bar::CURVE_HILLS_SEEDS as usize * 11;
+    for r in &rows {
+        assert_eq!(r.hills_episodes, hills, "{r:?}");
+        assert!(!r.all_ok && !r.tracking_ok, "an untrained policy: {r:?}");
+        assert!(r.e_vx > rhyloc::bar::E_VX_MAX_MPS, "{r:?}");
+        assert_eq!(
+            r.all_ok,
+            r.tracking_ok && r.gait_ok && r.hills_ok && r.deploy_ok
+        );
+    }
+    assert_eq!(rows[1].env_steps, 2 * 64 * 32);
+
+    std::fs::remove_dir_all(&dir).ok();
+    let budget_s = 0.6;
+    let mut args = base.to_vec();
+    args.extend([
+        "--iterations",
+        "1000",
+        "--eval-every",
+        "0",
+        "--minutes",
+        "0.01",
+    ]);
+    succeeds(&args);
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == "wall_s").unwrap();
+    let wall: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect();
+    assert!(wall.len() < 1000, "{} iterations", wall.len());
+    assert!(*wall.last().unwrap() >= budget_s, "{wall:?}");
+    if wall.len() > 1 {
+        assert!(wall[wall.len() - 2] < budget_s, "{wall:?}");
+    }
+    assert!(!dir.join(rhyloc::bar::CURVE_FILE).exists());
+    std::fs::remove_dir_all(&dir).ok();
+    fails_with(
+        &["train", "--config", "configs/quick.toml", "--minutes", "0"],
+        "--minutes: must be in [0.01, 1000000] min, got 0",
+    );
+}
+
 const THRESHOLD: f64 = rhyloc::bench_walk::THRESHOLD_MPS;
 
 #[test]

@@ -77,11 +77,18 @@ fn ppo_loss_gradient_matches_finite_differences() {
     assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
 }
 
-/// The mirror loss adds coef·∂/∂θ mean((μ_θ(M_o s) − T)²) to the actor's gradient, T =
-/// M_a μ(s) held fixed (rsl_rl's detached target), and nothing to log σ or the critic.
+/// The mirror loss adds coef·∂/∂θ mean((μ_θ(N(M_o s)) − T)²) to the actor's gradient, T =
+/// M_a μ(N(s)) held fixed (rsl_rl's detached target), s the rollout's raw observation and N
+/// the normaliser's current statistics, and nothing to log σ or the critic.
 #[test]
 fn mirror_loss_gradient_matches_finite_differences_with_the_target_held() {
-    let (mut ac, buf) = small_batch();
+    let (mut ac, mut buf) = small_batch();
+    // Raw observations that are not the stored normalised ones inverted (the normaliser
+    // moves during a rollout): the loss must mirror these.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for v in buf.obs_raw.iter_mut() {
+        *v = rng.random_range(-2.0..2.0);
+    }
     // A normaliser that is not the identity, so mirroring must go through raw values.
     ac.normalizer.mean = vec![0.3, -0.2, 0.1];
     ac.normalizer.var = vec![2.0, 0.5, 1.5];
@@ -125,15 +132,24 @@ fn mirror_loss_gradient_matches_finite_differences_with_the_target_held() {
     assert!((l_on.total - l_off.total - coef * l_on.mirror).abs() < 1e-9);
     assert_eq!(on.log_std, off.log_std);
     assert_eq!(on.critic.bufs(), off.critic.bufs());
-    // The mirrored inputs and the fixed target, computed here independently.
-    let mut raw = vec![0.0; buf.obs.len()];
-    ac.normalizer.invert(&buf.obs, &mut raw);
+    // The mirrored inputs and the fixed target, computed here independently:
+    // N(x)_j = (x_j − mean_j)/sqrt(var_j + ε) with ε = 1e-8 (rsl_rl's), by hand.
+    let normalise = |x: &[f32]| -> Vec<f32> {
+        x.iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let j = k % 3;
+                ((*v as f64 - ac.normalizer.mean[j]) / (ac.normalizer.var[j] + 1e-8).sqrt()) as f32
+            })
+            .collect()
+    };
+    let raw = &buf.obs_raw;
     let mut mirrored = vec![0.0; raw.len()];
-    mirror.obs.apply(&raw, &mut mirrored);
-    let mut x_m = vec![0.0; raw.len()];
-    ac.normalizer.apply(&mirrored, &mut x_m);
+    mirror.obs.apply(raw, &mut mirrored);
+    let x_m = normalise(&mirrored);
+    let x = normalise(raw);
     let mut cache = MlpCache::default();
-    ac.actor.forward(&buf.obs, n, &mut cache, Par::Seq);
+    ac.actor.forward(&x, n, &mut cache, Par::Seq);
     let mut target = vec![0.0; cache.out.len()];
     mirror.act.apply(&cache.out, &mut target);
     let loss = |ac: &ActorCritic, cache: &mut MlpCache<f32>| {

@@ -122,3 +122,9 @@ fn a_zero_command_gives_finite_coefficients() {
     assert_eq!(reward::command_coef(0.0, 0.2), 5.0);
     assert_eq!(reward::command_coef(-0.5, 0.2), 2.0);
 }
+
+#[test]
+fn the_gate_reads_term_1_forward_velocity() {
+    use rhyloc::reward::{FORWARD_VELOCITY, TERMS};
+    assert_eq!(TERMS[FORWARD_VELOCITY].name, "forward_velocity");
+}

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use rhyloc::bar::FULL_HILLS_SEEDS;
 use rhyloc::config::TerrainKind;
 use rhyloc::eval::protocol::{EVAL_SEED, Protocol};
 use rhyloc::policy::Policy;
@@ -41,6 +42,10 @@ pub struct Args {
     /// count falls over [default: 12345, the learning curves' seed]
     #[arg(long, conflicts_with_all = ["out", "run", "sweep"])]
     pub seed: Option<u64>,
+    /// Measure the deployment bar: flat tracking and trot, the gait verdict, falls on
+    /// hills with pushes over seeds 1–20, and deploy --sim at 1 m/s for 20 s
+    #[arg(long, conflicts_with_all = ["out", "run", "sweep", "terrain", "pushes", "seconds", "seed"])]
+    pub bar: bool,
     #[command(flatten)]
     pub robot: super::RobotArg,
     /// Print one JSON object (with every episode) instead of text
@@ -58,6 +63,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         pushes,
         seconds,
         seed,
+        bar,
         robot: super::RobotArg { urdf },
         json,
     } = args;
@@ -84,6 +90,12 @@ pub fn run(args: Args) -> Result<(), Error> {
         ));
     }
     let pool = pinned_pool(0);
+    if bar {
+        let at = (policy.iteration, policy.env_steps, f64::NAN);
+        let row = rhyloc::bar::measure(&policy, &model, &pool, FULL_HILLS_SEEDS, at)?;
+        report::print(&row, json);
+        return Ok(());
+    }
     if let Some(out) = out {
         let f = rhyloc::eval::figures::policy_figures(&policy, &model, &out, &pool)?;
         report::print(&f, json);

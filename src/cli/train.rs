@@ -6,7 +6,9 @@ use rhyloc::Error;
 use rhyloc::config::Config;
 use rhyloc::ppo::trainer::{self, Start, TrainOptions};
 
-use super::load_robot;
+use rhyloc::bar::CurveWriter;
+
+use super::{check_range, load_robot};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -31,6 +33,14 @@ pub struct Args {
     pub init: Option<PathBuf>,
     #[command(flatten)]
     pub robot: super::RobotArg,
+    /// Stop after this much training wall time (minutes of collection and update; the
+    /// bar evaluations are not counted), with a checkpoint, as Ctrl-C does
+    #[arg(long)]
+    pub minutes: Option<f64>,
+    /// Measure the deployment bar (rhyloc eval --bar, on 2 hills seeds) every this many
+    /// minutes of training wall time into OUT/bar_curve.csv; 0 = never
+    #[arg(long, default_value_t = 5.0)]
+    pub eval_every: f64,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
@@ -45,11 +55,17 @@ pub fn run(args: Args) -> Result<(), Error> {
         resume,
         init,
         robot: super::RobotArg { urdf },
+        minutes,
+        eval_every,
         quiet,
     } = args;
     if iterations == Some(0) {
         return Err(Error::invalid("--iterations", "must be at least 1"));
     }
+    if let Some(m) = minutes {
+        check_range("--minutes", m, 0.01, 1e6, " min")?;
+    }
+    check_range("--eval-every", eval_every, 0.0, 1e6, " min")?;
     let start = match (config, resume) {
         (Some(c), None) => {
             let config = Box::new(Config::load(&c)?);
@@ -62,13 +78,26 @@ pub fn run(args: Args) -> Result<(), Error> {
         _ => unreachable!("clap enforces exactly one of --config and --resume"),
     };
     let model = load_robot(urdf)?;
+    let out_dir = out.clone();
     let opts = TrainOptions {
         out_dir: out,
         iterations,
         seed,
         progress: !quiet,
     };
-    let s = trainer::train(start, &opts, &model)?;
+    let budget_s = minutes.map_or(f64::INFINITY, |m| m * 60.0);
+    let mut curve = (eval_every > 0.0).then(|| CurveWriter::new(&opts.out_dir, eval_every * 60.0));
+    let mut curve_err: Option<Error> = None;
+    let s = trainer::train_with(start, &opts, &model, |policy, st, pool| {
+        if let (Some(c), None) = (curve.as_mut(), &curve_err) {
+            let at = (st.iteration, st.env_steps, st.wall_s);
+            curve_err = c.after_iteration(policy, &model, pool, at).err();
+        }
+        curve_err.is_some() || st.wall_s >= budget_s
+    })?;
+    if let Some(e) = curve_err {
+        return Err(e);
+    }
     eprintln!(
         "rhyloc: {} after {} iterations: checkpoint {} (e_vx {:.3} m/s, e_wz {:.3} rad/s, {:.0} samples/s)",
         if s.interrupted { "interrupted" } else { "done" },
@@ -78,5 +107,19 @@ pub fn run(args: Args) -> Result<(), Error> {
         s.tracking.e_wz,
         s.samples_per_s
     );
+    let curve = out_dir.join(rhyloc::bar::CURVE_FILE);
+    if eval_every > 0.0 && curve.exists() {
+        let rows: Vec<rhyloc::bar::BarRow> = rhyloc::files::read_csv(&curve, "cannot read")?;
+        for (name, row) in rhyloc::bar::first_met(&rows) {
+            let when = row.map_or("not met".to_string(), |r| {
+                format!(
+                    "first met at {:.1} min ({} env steps)",
+                    r.wall_s / 60.0,
+                    r.env_steps
+                )
+            });
+            eprintln!("rhyloc: bar {name:8} {when}");
+        }
+    }
     Ok(())
 }

@@ -171,14 +171,26 @@ pub fn run_sim(opts: &DeployOptions, model: &RobotModel) -> Result<DeploySummary
             crate::bundled::POLICY_NAME.to_string(),
         ),
     };
+    simulate(&policy, &name, &opts.run, &opts.world, opts.seed, model)
+}
+
+/// [`run_sim`] with a policy in memory; `name` names it in messages.
+pub fn simulate(
+    policy: &Policy,
+    name: &str,
+    run_opts: &LoopOptions,
+    world: &MockWorld,
+    seed: u64,
+    model: &RobotModel,
+) -> Result<DeploySummary, Error> {
     if let Some(why) = policy.spec.mismatch(model) {
         return Err(Error::invalid("--policy", format!("{name}: {why}")));
     }
-    let mut drv = MockDriver::standing(model, &policy.config.sim, opts.world.clone())?;
-    let runtime = PolicyRuntime::new(&policy.spec, &mut ChaCha8Rng::seed_from_u64(opts.seed));
-    let mut log = opts.run.log.as_deref().map(McapLog::create).transpose()?;
+    let mut drv = MockDriver::standing(model, &policy.config.sim, world.clone())?;
+    let runtime = PolicyRuntime::new(&policy.spec, &mut ChaCha8Rng::seed_from_u64(seed));
+    let mut log = run_opts.log.as_deref().map(McapLog::create).transpose()?;
     let mut log_err: Option<Error> = None;
-    let mut summary = run(&mut drv, &policy, model, runtime, &opts.run, |p| {
+    let mut summary = run(&mut drv, policy, model, runtime, run_opts, |p| {
         if let (Some(l), None) = (log.as_mut(), &log_err) {
             log_err = log::write_period(l, p).err();
         }

@@ -112,6 +112,11 @@ impl VecEnv {
         &self.params
     }
 
+    /// The reward weights of every environment's next steps (a schedule's).
+    pub fn set_reward_weights(&mut self, w: &crate::config::RewardWeights) {
+        self.params.reward.w = w.0.map(|v| v as f32);
+    }
+
     /// Current observations, N × obs_dim.
     pub fn obs(&self) -> &[f32] {
         &self.obs

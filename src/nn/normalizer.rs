@@ -60,18 +60,6 @@ impl Normalizer {
         self.count = total;
     }
 
-    /// The raw values a normalised row-major buffer came from (exact where nothing was
-    /// clipped).
-    pub fn invert(&self, z: &[f32], out: &mut [f32]) {
-        let d = self.dim();
-        assert_eq!(z.len(), out.len());
-        for (zr, or) in z.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
-            for i in 0..d {
-                or[i] = (zr[i] as f64 * (self.var[i] + self.eps).sqrt() + self.mean[i]) as f32;
-            }
-        }
-    }
-
     /// Normalises a row-major n × dim buffer into `out`.
     pub fn apply(&self, x: &[f32], out: &mut [f32]) {
         let d = self.dim();

@@ -79,6 +79,7 @@ pub fn collect<E: Environment>(
         ac.act(env.obs(), n, false, rng, &mut s, &mut acted, par);
         let rows = t * n..(t + 1) * n;
         buf.obs[rows.start * od..rows.end * od].copy_from_slice(&s.obs_norm);
+        buf.obs_raw[rows.start * od..rows.end * od].copy_from_slice(env.obs());
         buf.actions[rows.start * ad..rows.end * ad].copy_from_slice(&acted.actions);
         buf.means[rows.start * ad..rows.end * ad].copy_from_slice(&acted.means);
         buf.log_probs[rows.clone()].copy_from_slice(&acted.log_probs);

@@ -9,6 +9,8 @@ pub struct Rollout {
     pub act_dim: usize,
     /// Normalised observations as the networks saw them.
     pub obs: Vec<f32>,
+    /// The same observations before normalisation (what the mirror loss mirrors).
+    pub obs_raw: Vec<f32>,
     pub actions: Vec<f32>,
     pub means: Vec<f32>,
     /// The policy's σ while this rollout was collected (state-independent).
@@ -32,6 +34,7 @@ impl Rollout {
             obs_dim,
             act_dim,
             obs: vec![0.0; n * obs_dim],
+            obs_raw: vec![0.0; n * obs_dim],
             actions: vec![0.0; n * act_dim],
             means: vec![0.0; n * act_dim],
             collect_std: vec![1.0; act_dim],

@@ -98,6 +98,8 @@ fn metrics_header() -> String {
             "action_std",
             "k_c",
             "mirror_loss",
+            "entropy_coef",
+            "mirror_loss_coef",
         ]
         .map(String::from),
     );
@@ -112,27 +114,6 @@ fn io_err(path: &Path, what: &str) -> impl FnOnce(std::io::Error) -> Error {
         what,
         source: e,
     }
-}
-
-/// Keeps the header and rows 1..=`iteration` of a metrics file (a resumed run rewrites
-/// what came after its checkpoint).
-fn truncate_csv(path: &Path, iteration: usize) -> Result<(), Error> {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return Ok(());
-    };
-    let kept: Vec<&str> = text
-        .lines()
-        .enumerate()
-        .filter(|(i, l)| {
-            *i == 0
-                || l.split(',')
-                    .next()
-                    .and_then(|v| v.parse::<usize>().ok())
-                    .is_some_and(|it| it <= iteration)
-        })
-        .map(|(_, l)| l)
-        .collect();
-    write_atomic(path, (kept.join("\n") + "\n").as_bytes())
 }
 
 fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
@@ -174,7 +155,11 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
         iteration: 0,
         env_steps: 0,
         wall_s: 0.0,
-        k_c: cfg.curriculum.k_c0,
+        k_c: cfg
+            .schedule
+            .k_c
+            .as_ref()
+            .map_or(cfg.curriculum.k_c0, |c| c.at(0.0)),
         learning_rate: cfg.ppo.learning_rate as f32,
         adam_t: 0,
         rng_seed: rng.get_seed(),
@@ -244,8 +229,8 @@ pub fn train_with(
     let metrics = out.join("metrics.csv");
     let tracking_csv = out.join("tracking.csv");
     if resumed {
-        truncate_csv(&metrics, state.iteration)?;
-        truncate_csv(&tracking_csv, state.iteration)?;
+        crate::files::truncate_csv(&metrics, state.iteration)?;
+        crate::files::truncate_csv(&tracking_csv, state.iteration)?;
     }
     let config_text = init_note.unwrap_or_default()
         + &toml::to_string(&cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
@@ -261,7 +246,8 @@ pub fn train_with(
     let spec: RuntimeSpec = venv.params().spec.clone();
     let pool = parallel::pinned_pool(cfg.env.threads);
     let par = Par::rayon(pool.current_num_threads());
-    let mirror = (cfg.ppo.mirror_loss_coef > 0.0).then(|| mirror::left_right(cfg.env.mode));
+    let mirrored = cfg.ppo.mirror_loss_coef > 0.0 || cfg.schedule.mirror_loss_coef.is_some();
+    let mirror = mirrored.then(|| mirror::left_right(cfg.env.mode));
     let mut buf = Rollout::new(
         cfg.ppo.num_steps,
         venv.num_envs(),
@@ -301,6 +287,7 @@ pub fn train_with(
 
     while state.iteration < total {
         let it = state.iteration + 1;
+        let now = scheduled(&cfg, &state, &mut venv, &mut adam);
         let t0 = Instant::now();
         let Sums {
             term_sums,
@@ -309,14 +296,14 @@ pub fn train_with(
             ep_ret,
             ep_len,
             episodes,
-        } = pool.install(|| gather(&mut venv, &mut ac, &mut buf, &cfg, &mut rng, par));
+        } = pool.install(|| gather(&mut venv, &mut ac, &mut buf, &now, &mut rng, par));
         let t1 = Instant::now();
         let stats = pool.install(|| {
             update(
                 &mut ac,
                 &mut adam,
                 &buf,
-                &cfg.ppo,
+                &now.ppo,
                 mirror.as_ref(),
                 &mut rng,
                 par,
@@ -324,13 +311,21 @@ pub fn train_with(
         });
         let t2 = Instant::now();
         check_finite(it, &stats, &ac, out)?;
-        curriculum.advance();
-        venv.k_c = curriculum.k_c as f32;
         let collect_s = (t1 - t0).as_secs_f64();
         let update_s = (t2 - t1).as_secs_f64();
         state.iteration = it;
         state.env_steps += steps as u64;
         state.wall_s += collect_s + update_s;
+        // k_c for the next iteration: the schedule's, or the paper's rule.
+        match &cfg.schedule.k_c {
+            Some(c) => curriculum.k_c = c.at(cfg.schedule.progress(it, state.env_steps)),
+            None => {
+                let k = crate::reward::FORWARD_VELOCITY;
+                let share = term_sums[k] / steps.max(1) as f64 / now.reward.weights.0[k];
+                curriculum.advance_gated(share, cfg.curriculum.k_c0);
+            }
+        }
+        venv.k_c = curriculum.k_c as f32;
         state.k_c = curriculum.k_c;
         samples_per_s = steps as f64 / (collect_s + update_s);
         let n = steps.max(1) as f64;
@@ -350,6 +345,7 @@ pub fn train_with(
             stats: &stats,
             action_std,
             k_c: curriculum.k_c,
+            ppo: &now.ppo,
         });
         append(&metrics, &header, &row.join(","))?;
         let policy = ac.policy(&spec, &cfg, state.iteration, state.env_steps);
@@ -397,6 +393,21 @@ pub fn train_with(
         tracking: last_tracking,
         samples_per_s,
     })
+}
+
+/// The settings of the iteration after `state` ([`Config::at`]): sets the environments'
+/// reward weights and, if scheduled, the optimiser's learning rate, and returns the config
+/// whose PPO coefficients the iteration uses.
+fn scheduled(cfg: &Config, state: &TrainState, venv: &mut VecEnv, adam: &mut Adam<f32>) -> Config {
+    if cfg.schedule.is_empty() {
+        return cfg.clone();
+    }
+    let now = cfg.at(cfg.schedule.progress(state.iteration, state.env_steps));
+    venv.set_reward_weights(&now.reward.weights);
+    if cfg.schedule.learning_rate.is_some() {
+        adam.lr = now.ppo.learning_rate as f32;
+    }
+    now
 }
 
 /// Sums over one iteration's rollout: reward terms, reward, steps, finished episodes.
@@ -590,6 +601,8 @@ struct IterationFigures<'a> {
     stats: &'a crate::ppo::UpdateStats,
     action_std: f64,
     k_c: f64,
+    /// The PPO settings in force (scheduled coefficients included).
+    ppo: &'a crate::config::PpoConfig,
 }
 
 fn metrics_row(f: &IterationFigures) -> Vec<String> {
@@ -620,6 +633,8 @@ fn metrics_row(f: &IterationFigures) -> Vec<String> {
             f.action_std,
             f.k_c,
             s.mirror_loss,
+            f.ppo.entropy_coef,
+            f.ppo.mirror_loss_coef,
         ]
         .map(|v| format!("{v:.6e}")),
     );

@@ -42,7 +42,9 @@ pub struct UpdateScratch {
     obs_raw: Vec<f32>,
     obs_raw_mirror: Vec<f32>,
     obs_mirror: Vec<f32>,
+    obs_current: Vec<f32>,
     actor_mirror: MlpCache<f32>,
+    actor_current: MlpCache<f32>,
     mean_target: Vec<f32>,
     d_mirror: Vec<f32>,
 }
@@ -185,7 +187,7 @@ pub fn minibatch_loss_and_grad(
         .backward(&mut s.critic, &s.d_value, &mut g.critic, None, par);
     let mirror_loss = match mirror {
         Some(m) if cfg.mirror_loss_coef > 0.0 => {
-            mirror_loss_and_grad(ac, m, cfg.mirror_loss_coef as f32, mb, s, g, par)
+            mirror_loss_and_grad(ac, m, cfg.mirror_loss_coef as f32, buf, idx, s, g, par)
         }
         _ => 0.0,
     };
@@ -203,33 +205,43 @@ pub fn minibatch_loss_and_grad(
     }
 }
 
-/// The mirror loss of the minibatch in `s.obs` (normalised), whose actor pass is in
-/// `s.actor`: mirrors the raw observations (the normaliser is not symmetric), runs the
-/// actor on them, and accumulates coef·∂/∂θ of mean((μ(M_o s) − M_a μ(s))²) into `g.actor`.
-/// The raw values are recovered with the normaliser's current statistics, which moved a
-/// little during the rollout (each step was normalised with the statistics of its time),
-/// so they are close, not exact; storing the raw observations in the rollout would make
-/// them exact.
+/// The mirror loss of the minibatch `idx`: the rollout's raw observations s and their
+/// mirror images M_o s, both normalised with the normaliser's current statistics (the
+/// normaliser is not symmetric, so the mirror is taken before it), through the actor;
+/// accumulates coef·∂/∂θ of mean((μ(M_o s) − M_a μ(s))²) into `g.actor`, with M_a μ(s) held
+/// fixed, and returns the loss.
+#[allow(clippy::too_many_arguments)]
 fn mirror_loss_and_grad(
     ac: &ActorCritic,
     m: &Mirror,
     coef: f32,
-    mb: usize,
+    buf: &Rollout,
+    idx: &[usize],
     s: &mut UpdateScratch,
     g: &mut Grads,
     par: Par,
 ) -> f64 {
-    let ad = ac.act_dim();
-    for b in [&mut s.obs_raw, &mut s.obs_raw_mirror, &mut s.obs_mirror] {
-        b.resize(s.obs.len(), 0.0);
+    let (od, ad, mb) = (buf.obs_dim, ac.act_dim(), idx.len());
+    for b in [
+        &mut s.obs_raw,
+        &mut s.obs_raw_mirror,
+        &mut s.obs_mirror,
+        &mut s.obs_current,
+    ] {
+        b.resize(mb * od, 0.0);
     }
-    ac.normalizer.invert(&s.obs, &mut s.obs_raw);
+    for (c, &i) in idx.iter().enumerate() {
+        s.obs_raw[c * od..(c + 1) * od].copy_from_slice(&buf.obs_raw[i * od..(i + 1) * od]);
+    }
     m.obs.apply(&s.obs_raw, &mut s.obs_raw_mirror);
+    ac.normalizer.apply(&s.obs_raw, &mut s.obs_current);
     ac.normalizer.apply(&s.obs_raw_mirror, &mut s.obs_mirror);
+    ac.actor
+        .forward(&s.obs_current, mb, &mut s.actor_current, par);
     ac.actor
         .forward(&s.obs_mirror, mb, &mut s.actor_mirror, par);
     s.mean_target.resize(mb * ad, 0.0);
-    m.act.apply(&s.actor.out, &mut s.mean_target);
+    m.act.apply(&s.actor_current.out, &mut s.mean_target);
     let n = (mb * ad) as f32;
     s.d_mirror.resize(mb * ad, 0.0);
     let mut sq = 0.0f64;
