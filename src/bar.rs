@@ -157,7 +157,6 @@ impl CurveWriter {
         at: (usize, u64, f64),
     ) -> Result<(), Error> {
         let (iteration, _, wall_s) = at;
-        let every = self.every_s;
         let next = match self.next_s {
             Some(n) => n,
             None => {
@@ -170,7 +169,7 @@ impl CurveWriter {
                 } else {
                     0.0
                 };
-                ((last_s / every).floor() + 1.0) * every
+                self.next_after(last_s)
             }
         };
         if wall_s < next {
@@ -179,8 +178,13 @@ impl CurveWriter {
         }
         let row = measure(policy, model, pool, CURVE_HILLS_SEEDS, at)?;
         crate::files::append_csv(&self.path, &row)?;
-        self.next_s = Some(((wall_s / every).floor() + 1.0) * every);
+        self.next_s = Some(self.next_after(wall_s));
         Ok(())
+    }
+
+    /// The first multiple of the interval after `t_s` (s).
+    fn next_after(&self, t_s: f64) -> f64 {
+        ((t_s / self.every_s).floor() + 1.0) * self.every_s
     }
 }
 

@@ -434,6 +434,17 @@ fn bench_walk_trains_evaluates_the_criterion_and_writes_the_curve() {
     );
 }
 
+/// Column `name` of a run's metrics.csv, one value per iteration.
+fn metrics_column(dir: &std::path::Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).expect(name);
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
 /// A schedule over iterations: the values each iteration used (metrics.csv), by hand from
 /// the curves; a reward weight scheduled to 0 zeroes its term; a resumed run follows the
 /// schedule as an uninterrupted one does.
@@ -464,15 +475,7 @@ fn train_follows_its_schedule_and_resumes_on_it() {
     };
     let straight = dir.join("straight");
     run(&straight, &["--config", c, "--iterations", "4"]);
-    let column = |d: &std::path::Path, name: &str| -> Vec<f64> {
-        let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
-        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-        let k = header.iter().position(|h| *h == name).expect(name);
-        text.lines()
-            .skip(1)
-            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
-            .collect()
-    };
+    let column = metrics_column;
     let close = |got: Vec<f64>, want: [f64; 4], name: &str| {
         for (g, w) in got.iter().zip(want) {
             assert!(
@@ -576,14 +579,7 @@ fn train_writes_the_bar_curve_and_stops_at_its_budget() {
         "0.01",
     ]);
     succeeds(&args);
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let k = header.iter().position(|h| *h == "wall_s").unwrap();
-    let wall: Vec<f64> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
-        .collect();
+    let wall = metrics_column(&dir, "wall_s");
     assert!(wall.len() < 1000, "{} iterations", wall.len());
     assert!(*wall.last().unwrap() >= budget_s, "{wall:?}");
     if wall.len() > 1 {
