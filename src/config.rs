@@ -54,6 +54,9 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+/// Largest |command| a config or schedule may ask for (m/s, rad/s).
+const COMMAND_LIMIT: f64 = 10.0;
+
 impl Default for PpoConfig {
     fn default() -> Self {
         PpoConfig {
@@ -621,16 +624,40 @@ impl Config {
             0.0,
             1.0,
         )?;
-        if self.curriculum.tracking_gate > 0.0 && self.schedule.k_c.is_some() {
-            return Err(Error::Config {
-                file: file.into(),
-                msg: "curriculum.tracking_gate gates the rule k_c ← k_c^k_d, which schedule.k_c replaces: use one of them".into(),
-            });
+        if self.curriculum.tracking_gate > 0.0 {
+            self.validate_tracking_gate(file)?;
         }
         let samples = (self.ppo.num_steps * self.env.num_envs) as f64;
         self.ppo.validate(file, samples)?;
         self.sim.validate(file)?;
         self.validate_schedule(file)
+    }
+
+    /// The gate compares term 1's reward with its weight, so that weight must stay
+    /// positive, and it drives the k_c rule, which a k_c schedule would replace.
+    fn validate_tracking_gate(&self, file: &str) -> Result<(), Error> {
+        let bad = |msg: String| Error::Config {
+            file: file.into(),
+            msg: format!("curriculum.tracking_gate: {msg}"),
+        };
+        if self.schedule.k_c.is_some() {
+            return Err(bad(
+                "it gates the rule k_c ← k_c^k_d, which schedule.k_c replaces: use one of them"
+                    .into(),
+            ));
+        }
+        let name = TERM_NAMES[crate::reward::FORWARD_VELOCITY];
+        let fixed = self.reward.weights.0[crate::reward::FORWARD_VELOCITY];
+        let scheduled = self.schedule.reward_weights.get(name);
+        let lowest = scheduled.map_or(fixed, |c| {
+            c.0.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min)
+        });
+        if lowest <= 0.0 {
+            return Err(bad(format!(
+                "it measures the {name} term against its weight, which must stay above 0 (it is {lowest})"
+            )));
+        }
+        Ok(())
     }
 
     /// Each curve's points and values, in the ranges of the constant it replaces.
@@ -640,11 +667,17 @@ impl Config {
             file: file.into(),
             msg: format!("schedule.{key}: {msg}"),
         };
+        let vx_min = self.env.command.vx[0];
         let curves = [
             ("k_c", &s.k_c, 0.0, 1.0),
             ("entropy_coef", &s.entropy_coef, 0.0, 1.0),
             ("learning_rate", &s.learning_rate, 1e-7, 1.0),
             ("mirror_loss_coef", &s.mirror_loss_coef, 0.0, 100.0),
+            ("command_vx_max", &s.command_vx_max, vx_min, COMMAND_LIMIT),
+            ("command_vy", &s.command_vy, 0.0, COMMAND_LIMIT),
+            ("command_wz", &s.command_wz, 0.0, COMMAND_LIMIT),
+            ("push_scale", &s.push_scale, 0.0, 1.0),
+            ("noise_scale", &s.noise_scale, 0.0, 1.0),
         ];
         for (key, curve, lo, hi) in curves {
             if let Some(why) = curve.as_ref().and_then(|c| c.problem(lo, hi)) {
@@ -691,6 +724,28 @@ impl Config {
         for (name, curve) in &s.reward_weights {
             c.reward.weights.set(name, curve.at(x));
         }
+        set(&mut c.env.command.vx[1], &s.command_vx_max);
+        let symmetric = |r: &mut [f64; 2], curve: &Option<crate::schedule::Curve>| {
+            if let Some(curve) = curve {
+                let v = curve.at(x);
+                *r = [-v, v];
+            }
+        };
+        symmetric(&mut c.env.command.vy, &s.command_vy);
+        symmetric(&mut c.env.command.wz, &s.command_wz);
+        if let Some(curve) = &s.push_scale {
+            c.env.push.force_n = self.env.push.force_n.map(|f| f * curve.at(x));
+        }
+        if let Some(curve) = &s.noise_scale {
+            let (k, n, base) = (curve.at(x), &mut c.env.noise, &self.env.noise);
+            (n.lin_vel, n.ang_vel, n.gravity, n.q, n.qd) = (
+                base.lin_vel * k,
+                base.ang_vel * k,
+                base.gravity * k,
+                base.q * k,
+                base.qd * k,
+            );
+        }
         c
     }
 
@@ -723,9 +778,13 @@ impl Config {
             0.0,
             spread_max,
         )?;
-        check_interval(file, "env.command.vx", e.command.vx, -10.0, 10.0)?;
-        check_interval(file, "env.command.vy", e.command.vy, -10.0, 10.0)?;
-        check_interval(file, "env.command.wz", e.command.wz, -10.0, 10.0)?;
+        for (key, range) in [
+            ("env.command.vx", e.command.vx),
+            ("env.command.vy", e.command.vy),
+            ("env.command.wz", e.command.wz),
+        ] {
+            check_interval(file, key, range, -COMMAND_LIMIT, COMMAND_LIMIT)?;
+        }
         check_range(file, "env.push.interval_s", e.push.interval_s, 0.01, 3600.0)?;
         check_range(
             file,
@@ -1022,6 +1081,39 @@ mod tests {
     }
 
     #[test]
+    fn a_task_schedule_widens_commands_pushes_and_noise_to_the_configs_own() {
+        let text = "[schedule]\n\
+                    command_vx_max = [[0, 1.0], [2e6, 2.0]]\n\
+                    command_vy = [[1e6, 0.0], [3e6, 1.0]]\n\
+                    push_scale = [[0, 0.0], [4e6, 1.0]]\n\
+                    noise_scale = [[0, 0.5], [1e6, 1.0]]\n";
+        let c = Config::parse(text, "t.toml").unwrap();
+        let at = c.at(1e6);
+        // By hand: vx up to 1.5 at 1 M env steps, vy still 0, pushes a quarter (5–12.5 N),
+        // noise full.
+        assert_eq!(at.env.command.vx, [0.3, 1.5]);
+        assert_eq!(at.env.command.vy, [0.0, 0.0]);
+        assert_eq!(at.env.command.wz, c.env.command.wz, "not scheduled");
+        assert_eq!(at.env.push.force_n, [5.0, 12.5]);
+        assert_eq!(at.env.noise, c.env.noise);
+        let early = c.at(0.0);
+        assert_eq!(early.env.noise.qd, 0.6);
+        assert_eq!(early.env.noise.lin_vel, 0.04);
+        assert_eq!(c.at(2e6).env.command.vy, [-0.5, 0.5]);
+        let end = c.at(1e9);
+        assert_eq!(
+            (end.env.command, end.env.push.force_n),
+            (c.env.command.clone(), c.env.push.force_n)
+        );
+        let e = |body: &str| Config::parse(body, "t.toml").unwrap_err().to_string();
+        assert!(
+            e("[schedule]\ncommand_vx_max = [[0, 0.1]]\n")
+                .contains("schedule.command_vx_max: point 0: value 0.1 is outside 0.3 ..= 10")
+        );
+        assert!(e("[schedule]\npush_scale = [[0, 1.5]]\n").contains("schedule.push_scale"));
+    }
+
+    #[test]
     fn bad_schedules_name_the_curve_and_the_problem() {
         let e = |body: &str| {
             Config::parse(body, "s.toml")
@@ -1047,5 +1139,32 @@ mod tests {
             e("[schedule]\nlearning_rate = [[0, 1e-3]]\n").contains("needs ppo.desired_kl = 0")
         );
         assert!(e("[schedule]\nentropy_coef = [[-1, 0.1]]\n").contains("finite and ≥ 0"));
+    }
+
+    #[test]
+    fn a_tracking_gate_needs_the_k_c_rule_and_a_positive_forward_weight() {
+        let e = |body: &str| {
+            Config::parse(body, "g.toml")
+                .map(|_| String::new())
+                .unwrap_or_else(|e| e.to_string())
+        };
+        let gate = "[curriculum]\ntracking_gate = 0.5\n";
+        assert_eq!(e(gate), "");
+        assert!(
+            e(&format!("{gate}[schedule]\nk_c = [[0, 0.2]]\n"))
+                .contains("curriculum.tracking_gate: it gates the rule k_c ← k_c^k_d")
+        );
+        assert_eq!(
+            e(&format!("{gate}[reward.weights]\nforward_velocity = 0.0\n")),
+            "g.toml: curriculum.tracking_gate: it measures the forward_velocity term against \
+             its weight, which must stay above 0 (it is 0)"
+        );
+        assert!(
+            e(&format!(
+                "{gate}[schedule.reward_weights]\nforward_velocity = [[0, 2.0], [1e6, -1.0]]\n"
+            ))
+            .contains("must stay above 0 (it is -1)")
+        );
+        assert!(e("[curriculum]\ntracking_gate = 1.5\n").contains("curriculum.tracking_gate"));
     }
 }

@@ -24,11 +24,14 @@
 //!   figures, gait verdicts, sweep tables
 //! - [`deploy`]: `rhyloc deploy`: the loop over any driver, the mock robot, safety checks,
 //!   Kalman estimator, MCAP log
+//! - [`viz`]: what a viewer is shown (every link's frame, the robot's geometry, the ground,
+//!   velocity arrows in Foxglove's schemas) and the MCAP recorder (deploy and eval logs)
 //! - [`export`]: the actor as ONNX with its runtime contract and parity vectors
 //! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`)
 //! - [`bar`]: the bar a deployable policy has to pass (`eval --bar`, `bar_curve.csv`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
+//! - [`tensorboard`]: TensorBoard event files of a training run's curves
 //! - [`error`], [`files`], [`report`]: the error type, file reading and atomic writing,
 //!   command reports as text or JSON
 
@@ -55,6 +58,8 @@ pub mod scenario;
 pub mod schedule;
 pub mod sim;
 pub mod sweep;
+pub mod tensorboard;
+pub mod viz;
 
 pub use error::Error;
 

@@ -1,7 +1,8 @@
 //! What changes over a training run, declared in a config's `[schedule]` table: the
 //! curriculum factor k_c, the entropy coefficient, the learning rate, the mirror-loss
-//! weight and any reward weight, each a piecewise-linear curve over env steps (or
-//! iterations). One config then holds a whole recipe instead of a chain of `--init` runs.
+//! weight, any reward weight and the task (command ranges, push force, observation
+//! noise), each a piecewise-linear curve over env steps (or iterations). One config then
+//! holds a whole recipe instead of a chain of `--init` runs.
 //!
 //! ```toml
 //! [schedule]
@@ -97,6 +98,22 @@ pub struct Schedule {
     /// Reward weights by term name ([`crate::reward::TERMS`]).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub reward_weights: BTreeMap<String, Curve>,
+    /// A task curriculum (legged_gym's command and push curricula): the upper end of
+    /// v̂x's range (m/s; the lower end stays `env.command.vx[0]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub command_vx_max: Option<Curve>,
+    /// v̂y's range as [−v, v] (m/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub command_vy: Option<Curve>,
+    /// ω̂z's range as [−w, w] (rad/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub command_wz: Option<Curve>,
+    /// Pushes' force as a share of `env.push.force_n` (0: pushes of 0 N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub push_scale: Option<Curve>,
+    /// Observation noise as a share of `env.noise`'s amplitudes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_scale: Option<Curve>,
 }
 
 impl Schedule {
@@ -107,6 +124,11 @@ impl Schedule {
             && self.learning_rate.is_none()
             && self.mirror_loss_coef.is_none()
             && self.reward_weights.is_empty()
+            && self.command_vx_max.is_none()
+            && self.command_vy.is_none()
+            && self.command_wz.is_none()
+            && self.push_scale.is_none()
+            && self.noise_scale.is_none()
     }
 
     /// Where a run stands on this schedule's axis after `iterations` iterations and

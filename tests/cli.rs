@@ -117,6 +117,80 @@ fn an_unknown_terrain_is_refused() {
     fails_with(&["sim", "--terrain", "moon"], "unknown terrain 'moon'");
 }
 
+/// tensorflow.Event and Summary as event.proto declares them (written here, not taken
+/// from rhyloc, so that the test reads the file as any reader of the format would).
+#[derive(Clone, PartialEq, prost::Message)]
+struct TbEvent {
+    #[prost(double, tag = "1")]
+    wall_time: f64,
+    #[prost(int64, tag = "2")]
+    step: i64,
+    #[prost(string, optional, tag = "3")]
+    file_version: Option<String>,
+    #[prost(message, optional, tag = "5")]
+    summary: Option<TbSummary>,
+}
+
+#[derive(Clone, PartialEq, prost::Message)]
+struct TbSummary {
+    #[prost(message, repeated, tag = "1")]
+    value: Vec<TbValue>,
+}
+
+#[derive(Clone, PartialEq, prost::Message)]
+struct TbValue {
+    #[prost(string, tag = "1")]
+    tag: String,
+    #[prost(float, optional, tag = "2")]
+    simple_value: Option<f32>,
+}
+
+/// CRC-32C by the table-free definition, masked as TFRecord masks it.
+fn tfrecord_masked_crc(data: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in data {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = (crc >> 1) ^ (0x82F6_3B78 & (crc & 1).wrapping_neg());
+        }
+    }
+    (!crc).rotate_right(15).wrapping_add(0xa282_ead8)
+}
+
+/// Every event of the one `events.out.tfevents.*` file in `dir`, each record's two CRCs
+/// checked.
+fn tensorboard_events(dir: &std::path::Path) -> Vec<TbEvent> {
+    let files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("events.out.tfevents.")
+        })
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let bytes = std::fs::read(&files[0]).unwrap();
+    let mut at = 0;
+    let mut out = Vec::new();
+    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+    while at < bytes.len() {
+        let len = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+        assert_eq!(
+            u32_at(at + 8),
+            tfrecord_masked_crc(&bytes[at..at + 8]),
+            "length CRC"
+        );
+        let data = &bytes[at + 12..at + 12 + len];
+        assert_eq!(u32_at(at + 12 + len), tfrecord_masked_crc(data), "data CRC");
+        out.push(<TbEvent as prost::Message>::decode(data).unwrap());
+        at += 16 + len;
+    }
+    out
+}
+
 #[test]
 fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
     let dir = std::env::temp_dir().join(format!("rhyloc-train-{}", std::process::id()));
@@ -152,6 +226,47 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
             "column {col}"
         );
     }
+    // TensorBoard's event file holds the same figures, one event per iteration.
+    let events = tensorboard_events(&dir);
+    assert_eq!(events[0].file_version.as_deref(), Some("brain.Event:2"));
+    let steps: Vec<i64> = events[1..].iter().map(|e| e.step).collect();
+    assert_eq!(steps, [1, 2, 3]);
+    let scalar = |e: &TbEvent, tag: &str| {
+        let v = e
+            .summary
+            .as_ref()
+            .unwrap()
+            .value
+            .iter()
+            .find(|v| v.tag == tag);
+        v.unwrap_or_else(|| panic!("no {tag}"))
+            .simple_value
+            .unwrap() as f64
+    };
+    let k_c = metrics_column(&dir, "k_c");
+    let reward = metrics_column(&dir, "reward_rg_phase");
+    for (k, e) in events[1..].iter().enumerate() {
+        assert!((scalar(e, "ppo/k_c") - k_c[k]).abs() <= 1e-6 * k_c[k]);
+        assert!((scalar(e, "reward/reward_rg_phase") - reward[k]).abs() <= 1e-6);
+        let n = e.summary.as_ref().unwrap().value.len();
+        let columns = header.lines().next().unwrap().split(',').count();
+        assert_eq!(
+            n,
+            columns - 1 + if k == 2 { 3 } else { 0 },
+            "every column but the step"
+        );
+    }
+    let tracking = std::fs::read_to_string(dir.join("tracking.csv")).unwrap();
+    let e_vx: f64 = tracking
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(3)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((scalar(&events[3], "tracking/e_vx") - e_vx).abs() < 1e-5);
     let last = dir.join("last.safetensors");
     succeeds(&[
         "train",
@@ -353,6 +468,49 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     assert!(a.as_array().is_some_and(|e| e.len() == 11), "{a}");
     assert_ne!(a, b);
     assert_eq!(a, per_episode("1"));
+    // --log records the evaluation's 11 episodes one after another for Foxglove.
+    let log = dir.join("eval.mcap");
+    hills(&["--seed", "1", "--log", log.to_str().unwrap()]);
+    let bytes = std::fs::read(&log).unwrap();
+    let mut tf_times = Vec::new();
+    let mut episodes = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        match m.channel.topic.as_str() {
+            "/tf" => tf_times.push(m.log_time),
+            "/episode" => episodes.push((
+                m.log_time,
+                serde_json::from_slice::<serde_json::Value>(&m.data).unwrap(),
+            )),
+            _ => {}
+        }
+    }
+    assert_eq!(tf_times.len(), 11 * 200, "one frame set per policy step");
+    assert_eq!(episodes.len(), 22, "each episode announced and closed");
+    // Episode i runs from i · (2 s + 1 s gap); its closing note carries its result.
+    let (t3, note3) = &episodes[6];
+    assert_eq!((*t3, note3["index"].as_u64()), (9_000_000_000, Some(3)));
+    assert_eq!(note3["command"], a[3]["command"]);
+    assert_eq!(
+        episodes[7].1["result"], a[3],
+        "the logged episode is the evaluated one"
+    );
+    fails_with(
+        &[
+            "eval",
+            "--checkpoint",
+            ck.to_str().unwrap(),
+            "--seconds",
+            "2",
+            "--log",
+            "no/such/dir/e.mcap",
+        ],
+        "no/such/dir/e.mcap.tmp: cannot create log",
+    );
+    fails_with(
+        &["eval", "--checkpoint", "x", "--bar", "--log", "e.mcap"],
+        "'--bar' cannot be used with '--log <LOG>'",
+    );
     std::fs::remove_dir_all(&dir).ok();
     for flag in ["--checkpoint", "--policy"] {
         fails_with(

@@ -175,16 +175,20 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
 
 #[test]
 fn the_mcap_log_reads_back_with_every_channel_and_monotonic_time() {
+    use prost::Message;
     let dir = tmp("mcap");
     let p = policy(&dir);
     let log = dir.join("run.mcap");
     let mut o = opts(&p, &["imu-drop:0.2", "encoder-stuck:RL_hip@1.5"], 2.0);
     o.run.log = Some(log.clone());
-    let r = deploy::run_sim(&o, &model()).unwrap();
+    let m = model();
+    let r = deploy::run_sim(&o, &m).unwrap();
     assert_eq!(r.log.as_deref(), Some(log.as_path()));
     let bytes = std::fs::read(&log).unwrap();
     let mut counts = std::collections::BTreeMap::<String, usize>::new();
     let mut last = 0u64;
+    let mut tf_at = std::collections::BTreeMap::new();
+    let mut contacts_at = std::collections::BTreeMap::new();
     for msg in mcap::MessageStream::new(&bytes).unwrap() {
         let msg = msg.unwrap();
         assert!(
@@ -193,25 +197,70 @@ fn the_mcap_log_reads_back_with_every_channel_and_monotonic_time() {
             msg.channel.topic
         );
         last = msg.log_time;
-        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
-        if msg.channel.topic == "/tf" {
-            let schema = msg.channel.schema.as_ref().unwrap();
-            assert_eq!(schema.name, "foxglove.FrameTransform");
-            assert_eq!(schema.encoding, "jsonschema");
-            assert!(v["translation"]["z"].as_f64().unwrap().is_finite(), "{v}");
-            assert!(v["timestamp"]["nsec"].is_u64());
+        let topic = msg.channel.topic.clone();
+        *counts.entry(topic.clone()).or_default() += 1;
+        if msg.channel.message_encoding != "json" {
+            if topic == "/tf" {
+                let schema = msg.channel.schema.as_ref().unwrap();
+                assert_eq!(schema.name, "foxglove.FrameTransforms");
+                let tf = foxglove::messages::FrameTransforms::decode(&msg.data[..]).unwrap();
+                tf_at.insert(msg.log_time, tf);
+            }
+            continue;
         }
-        *counts.entry(msg.channel.topic.clone()).or_default() += 1;
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        if topic == "/contacts" {
+            contacts_at.insert(msg.log_time, v);
+        }
     }
-    for (topic, _) in deploy::log::TOPICS {
+    for (topic, _) in deploy::log::TOPICS.iter().chain(&rhyloc::viz::TOPICS) {
         assert!(
-            counts.get(topic).copied().unwrap_or(0) > 0,
+            counts.get(*topic).copied().unwrap_or(0) > 0,
             "{topic} empty: {counts:?}"
         );
     }
-    // One message per control period on the state topics.
+    // One message per control period on the state topics, one transform per link in
+    // each (and the estimated base).
     assert!(counts["/joint_states"] >= 190, "{counts:?}");
+    assert_eq!(counts["/tf"], counts["/joint_states"]);
     assert!(last >= 1_900_000_000);
+    // The feet the simulator has in contact sit on the ground, by the logged frames alone.
+    let mut checked = 0;
+    for (t, tf) in &tf_at {
+        assert_eq!(tf.transforms.len(), 1 + 3 * NUM_LEGS + 1);
+        let Some(c) = contacts_at.get(t) else {
+            continue;
+        };
+        let parents: std::collections::BTreeMap<_, _> = tf
+            .transforms
+            .iter()
+            .map(|x| (x.child_frame_id.as_str(), x))
+            .collect();
+        for (l, leg) in m.legs.iter().enumerate() {
+            if c["true"][l].as_bool() != Some(true) {
+                continue;
+            }
+            let mut frame = leg.bodies[2].link.as_str();
+            let mut p = nalgebra::Point3::from(leg.foot.center_in_shank_m);
+            while frame != "world" {
+                let x = parents[frame];
+                let (tr, ro) = (x.translation.unwrap(), x.rotation.unwrap());
+                let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    ro.w, ro.x, ro.y, ro.z,
+                ));
+                p = q * p + Vector3::new(tr.x, tr.y, tr.z);
+                frame = x.parent_frame_id.as_str();
+            }
+            assert!(
+                (p.z - leg.foot.radius_m).abs() < 0.01,
+                "a foot in contact at height {} (radius {})",
+                p.z,
+                leg.foot.radius_m
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -170,6 +170,9 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
     let mut periods: BTreeMap<u64, HashMap<String, serde_json::Value>> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
+        if m.channel.message_encoding != "json" {
+            continue; // the robot's view (Foxglove's protobuf schemas)
+        }
         let v = serde_json::from_slice(&m.data).unwrap();
         periods
             .entry(m.log_time)

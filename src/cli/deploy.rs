@@ -28,12 +28,20 @@ pub struct Args {
     /// Time-stamped commands: lines `t vx vy wz`
     #[arg(long)]
     pub schedule: Option<PathBuf>,
-    /// Simulated time (s)
-    #[arg(long, default_value_t = 20.0)]
-    pub duration: f64,
-    /// Write an MCAP log (Foxglove)
+    /// Simulated time (s) [default: 20; with --teleop 3600, until q]
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Drive it from the keyboard: arrows change vx and wz, a/d change vy, space stops,
+    /// q quits (needs --realtime and a terminal)
+    #[arg(long, requires = "realtime", conflicts_with_all = ["command", "schedule"])]
+    pub teleop: bool,
+    /// Write an MCAP log (Foxglove): the whole robot and the loop's channels
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Serve the same channels live to Foxglove over its WebSocket protocol [default
+    /// address: 127.0.0.1:8765]; with --realtime at wall-clock speed
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = rhyloc::viz::recorder::LIVE_DEFAULT)]
+    pub live: Option<String>,
     /// The estimator gets no contact information (the paper's Fig. 6 ablation)
     #[arg(long)]
     pub no_rg_contacts: bool,
@@ -69,6 +77,11 @@ pub struct Args {
     pub json: bool,
 }
 
+/// `--duration` without `--teleop` (s).
+const DEFAULT_DURATION_S: f64 = 20.0;
+/// `--duration` with `--teleop` (s): until the operator quits, at most an hour.
+const TELEOP_DURATION_S: f64 = 3600.0;
+
 pub fn run(args: Args) -> Result<(), Error> {
     let Args {
         sim: _,
@@ -76,7 +89,9 @@ pub fn run(args: Args) -> Result<(), Error> {
         command,
         schedule,
         duration,
+        teleop,
         log,
+        live,
         no_rg_contacts,
         compare_estimators,
         realtime,
@@ -89,6 +104,11 @@ pub fn run(args: Args) -> Result<(), Error> {
         robot: super::RobotArg { urdf },
         json,
     } = args;
+    let duration = duration.unwrap_or(if teleop {
+        TELEOP_DURATION_S
+    } else {
+        DEFAULT_DURATION_S
+    });
     check_range("--duration", duration, 0.1, 3600.0, " s")?;
     let schedule = match schedule {
         Some(p) => deploy::read_schedule(&p)?,
@@ -109,6 +129,8 @@ pub fn run(args: Args) -> Result<(), Error> {
             realtime,
             state_source: estimator,
             marked_window_s: drag.map(|d| [d.from_s, d.to_s]),
+            operator: None,
+            live_addr: live,
         },
         world: deploy::mock::MockWorld {
             terrain,
@@ -124,6 +146,27 @@ pub fn run(args: Args) -> Result<(), Error> {
         seed,
     };
     let model = load_robot(urdf)?;
-    report::print(&deploy::run_sim(&opts, &model)?, json);
+    let mut opts = opts;
+    let keys = if teleop {
+        let policy = match &opts.policy {
+            Some(p) => rhyloc::policy::Policy::load(p)?,
+            None => rhyloc::bundled::policy()?,
+        };
+        let c = &policy.config.env.command;
+        let ranges = [c.vx, c.vy, c.wz].map(|r| r.map(|v| v as f32));
+        // Start as space leaves it: the trained command nearest to standing.
+        let start = ranges.map(|r| 0.0f32.clamp(r[0], r[1]));
+        let operator = std::sync::Arc::new(deploy::teleop::LiveCommand::new(start));
+        opts.run.operator = Some(operator.clone());
+        Some((operator.clone(), deploy::teleop::spawn(operator, ranges)?))
+    } else {
+        None
+    };
+    let result = deploy::run_sim(&opts, &model);
+    if let Some((operator, thread)) = keys {
+        operator.quit();
+        let _ = thread.join();
+    }
+    report::print(&result?, json);
     Ok(())
 }

@@ -46,6 +46,19 @@ pub struct Args {
     /// hills with pushes over seeds 1–20, and deploy --sim at 1 m/s for 20 s
     #[arg(long, conflicts_with_all = ["out", "run", "sweep", "terrain", "pushes", "seconds", "seed"])]
     pub bar: bool,
+    /// Also record the evaluation's episodes, one after another, as an MCAP log for
+    /// Foxglove (every link, the robot's geometry, the ground, the velocity arrows)
+    #[arg(long, conflicts_with_all = ["out", "run", "sweep", "bar"])]
+    pub log: Option<PathBuf>,
+    /// Serve the same recording live to Foxglove over its WebSocket protocol [default
+    /// address: 127.0.0.1:8765]
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1,
+          default_missing_value = rhyloc::viz::recorder::LIVE_DEFAULT,
+          conflicts_with_all = ["out", "run", "sweep", "bar"])]
+    pub live: Option<String>,
+    /// Run the recorded episodes at wall-clock speed (for --live)
+    #[arg(long, requires = "live")]
+    pub realtime: bool,
     #[command(flatten)]
     pub robot: super::RobotArg,
     /// Print one JSON object (with every episode) instead of text
@@ -64,6 +77,9 @@ pub fn run(args: Args) -> Result<(), Error> {
         seconds,
         seed,
         bar,
+        log,
+        live,
+        realtime,
         robot: super::RobotArg { urdf },
         json,
     } = args;
@@ -102,9 +118,18 @@ pub fn run(args: Args) -> Result<(), Error> {
         return Ok(());
     }
     let protocol = Protocol::eval().with(terrain, pushes, seconds, seed.unwrap_or(EVAL_SEED));
+    // The recording first: a live address in use fails before any work.
+    let sinks = rhyloc::viz::recorder::Sinks { log, live };
+    let written = (sinks.any())
+        .then(|| rhyloc::eval::record::record(&policy, &model, &protocol, &sinks, realtime))
+        .transpose()?
+        .flatten();
     report::print(
         &rhyloc::eval::evaluate(&policy, &model, &protocol, &pool),
         json,
     );
+    if let (Some(path), false) = (written, json) {
+        println!("log: {}", path.display());
+    }
     Ok(())
 }

@@ -17,6 +17,7 @@ pub mod log;
 pub mod mock;
 pub mod parse;
 pub mod safety;
+pub mod teleop;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -68,6 +69,21 @@ pub struct LoopOptions {
     pub state_source: StateSource,
     /// A time window (s) whose mean RG frequency is reported apart (the drag of a rope).
     pub marked_window_s: Option<[f64; 2]>,
+    /// Commands from an operator (`--teleop`) instead of the schedule; the run ends early
+    /// when the operator quits.
+    pub operator: Option<std::sync::Arc<teleop::LiveCommand>>,
+    /// Serve the log's channels live to Foxglove at `HOST:PORT` (`--live`).
+    pub live_addr: Option<String>,
+}
+
+/// `HOST:PORT` of a live server that listens on `port`.
+pub fn live_url(sinks: &crate::viz::recorder::Sinks, port: u16) -> String {
+    let addr = sinks
+        .live
+        .as_deref()
+        .unwrap_or(crate::viz::recorder::LIVE_DEFAULT);
+    let host = addr.rsplit_once(':').map_or(addr, |(h, _)| h);
+    format!("{host}:{port}")
 }
 
 impl LoopOptions {
@@ -83,6 +99,8 @@ impl LoopOptions {
             realtime: false,
             state_source: StateSource::Kalman,
             marked_window_s: None,
+            operator: None,
+            live_addr: None,
         }
     }
 }
@@ -188,11 +206,23 @@ pub fn simulate(
     }
     let mut drv = MockDriver::standing(model, &policy.config.sim, world.clone())?;
     let runtime = PolicyRuntime::new(&policy.spec, &mut ChaCha8Rng::seed_from_u64(seed));
-    let mut log = run_opts.log.as_deref().map(McapLog::create).transpose()?;
-    let mut log_err: Option<Error> = None;
+    let terrain = crate::sim::Terrain::new(world.terrain, &policy.config.sim.terrain, world.seed);
+    let sinks = crate::viz::recorder::Sinks {
+        log: run_opts.log.clone(),
+        live: run_opts.live_addr.clone(),
+    };
+    let mut log = (sinks.any())
+        .then(|| McapLog::create(&sinks, model, terrain))
+        .transpose()?;
+    if let Some(port) = log.as_ref().and_then(McapLog::live_port) {
+        eprintln!(
+            "rhyloc deploy: live on ws://{} (Foxglove: Open connection)",
+            live_url(&sinks, port)
+        );
+    }
     let mut summary = run(&mut drv, policy, model, runtime, run_opts, |p| {
-        if let (Some(l), None) = (log.as_mut(), &log_err) {
-            log_err = log::write_period(l, p).err();
+        if let Some(l) = log.as_mut() {
+            log::write_period(l, p);
         }
     })
     .map_err(|e| match e {
@@ -201,10 +231,7 @@ pub fn simulate(
         }
         other => other,
     })?;
-    if let Some(e) = log_err {
-        return Err(e);
-    }
-    summary.log = log.map(McapLog::finish).transpose()?;
+    summary.log = log.map(McapLog::finish).transpose()?.flatten();
     Ok(summary)
 }
 
@@ -424,9 +451,17 @@ pub fn run<D: Driver>(
     let periods = (opts.duration_s / dt).round() as usize;
     let wall0 = Instant::now();
     let driver_err = |e: driver::DriverFault| Error::invalid("driver", e.0);
+    let mut ran = periods;
     for k in 0..periods {
         let t = drv.now_s();
-        let command = command_at(&opts.schedule, t);
+        let command = match &opts.operator {
+            Some(live) if live.has_quit() => {
+                ran = k;
+                break;
+            }
+            Some(live) => live.get(),
+            None => command_at(&opts.schedule, t),
+        };
         notices.clear();
         let read = drv.read();
         let safe_before = safe.len();
@@ -521,7 +556,7 @@ pub fn run<D: Driver>(
     }
     let truth_end = drv.ground_truth().map(|g| (g.state(), g.latency_s()));
     Ok(score.summary(SummaryInputs {
-        duration_s: periods as f64 * dt,
+        duration_s: ran as f64 * dt,
         start,
         truth_end,
         compared: opts.compare_estimators,

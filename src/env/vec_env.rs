@@ -117,6 +117,14 @@ impl VecEnv {
         self.params.reward.w = w.0.map(|v| v as f32);
     }
 
+    /// The task of every environment's next episodes and steps (a schedule's): command
+    /// ranges, pushes and observation noise.
+    pub fn set_task(&mut self, env: &crate::config::EnvConfig) {
+        self.params.command = env.command.clone();
+        self.params.push = env.push.clone();
+        self.params.noise = env.noise.clone();
+    }
+
     /// Current observations, N × obs_dim.
     pub fn obs(&self) -> &[f32] {
         &self.obs

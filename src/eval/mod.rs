@@ -7,6 +7,7 @@ pub mod figures;
 pub mod gait;
 pub mod plot;
 pub mod protocol;
+pub mod record;
 pub mod sweep_table;
 pub mod tracking;
 
@@ -90,6 +91,19 @@ pub fn run_episode_traced(
     command: [f32; 3],
     index: u64,
 ) -> (EpisodeResult, Trace) {
+    run_episode_observed(policy, model, setup, command, index, &mut |_, _| {})
+}
+
+/// [`run_episode_traced`], also calling `observe(t_s, state)` after every policy step of
+/// the whole episode (t_s from the episode's start), as a recorder needs.
+pub fn run_episode_observed(
+    policy: &Policy,
+    model: &RobotModel,
+    setup: &EvalSetup,
+    command: [f32; 3],
+    index: u64,
+    observe: &mut dyn FnMut(f64, &crate::sim::RobotState),
+) -> (EpisodeResult, Trace) {
     let mut c = policy.config.clone();
     c.env.noise.enabled = false;
     c.env.randomization.enabled = false;
@@ -113,6 +127,7 @@ pub fn run_episode_traced(
         let a = policy.act(&obs, &mut s).to_vec();
         let r = env.step(&p, &a, 1.0);
         let st = env.sim().state();
+        observe((t + 1) as f64 * c.env.policy_dt_s, &st);
         if t >= from {
             ex += (st.base_lin_vel_body.x - command[0]).abs() as f64;
             ew += (st.base_ang_vel_body.z - command[2]).abs() as f64;

@@ -69,43 +69,6 @@ static STOP: AtomicBool = AtomicBool::new(false);
 /// Seed stream of the trainer's own random numbers (environments use streams 0..N).
 const TRAINER_STREAM: u64 = 1 << 40;
 
-fn metrics_header() -> String {
-    let mut h = vec![
-        "iteration",
-        "env_steps",
-        "wall_s",
-        "samples_per_s",
-        "collect_s",
-        "update_s",
-        "mean_reward",
-        "episodes",
-        "mean_return",
-        "mean_episode_length",
-    ]
-    .into_iter()
-    .map(String::from)
-    .collect::<Vec<_>>();
-    h.extend(TERM_NAMES.iter().map(|t| format!("reward_{t}")));
-    h.extend(
-        [
-            "policy_loss",
-            "value_loss",
-            "entropy",
-            "kl",
-            "clip_fraction",
-            "grad_norm",
-            "learning_rate",
-            "action_std",
-            "k_c",
-            "mirror_loss",
-            "entropy_coef",
-            "mirror_loss_coef",
-        ]
-        .map(String::from),
-    );
-    h.join(",")
-}
-
 fn io_err(path: &Path, what: &str) -> impl FnOnce(std::io::Error) -> Error {
     let path = path.display().to_string();
     let what = what.to_string();
@@ -268,7 +231,7 @@ pub fn train_with(
     } else {
         None
     };
-    let header = metrics_header();
+    let mut events = crate::tensorboard::EventWriter::create(out)?;
     let mut last_tracking = Tracking::default();
     let mut last_ckpt = out.join(LAST_CHECKPOINT);
     let mut samples_per_s = 0.0;
@@ -332,7 +295,7 @@ pub fn train_with(
         let mean = |s: f64, k: usize| if k > 0 { s / k as f64 } else { f64::NAN };
         let action_std =
             ac.head.log_std.iter().map(|l| l.exp() as f64).sum::<f64>() / ac.act_dim() as f64;
-        let row = metrics_row(&IterationFigures {
+        let columns = metrics_columns(&IterationFigures {
             state: &state,
             samples_per_s,
             collect_s,
@@ -346,8 +309,10 @@ pub fn train_with(
             action_std,
             k_c: curriculum.k_c,
             ppo: &now.ppo,
+            env: &now.env,
         });
-        append(&metrics, &header, &row.join(","))?;
+        append(&metrics, &csv_header(&columns), &csv_row(&columns))?;
+        let mut tb = scalars(&columns);
         let policy = ac.policy(&spec, &cfg, state.iteration, state.env_steps);
         let caller_stop = after_iteration(&policy, &state, &pool);
         let stop = STOP.load(Ordering::SeqCst) || caller_stop;
@@ -355,10 +320,12 @@ pub fn train_with(
             last_tracking = tracking::evaluate(&policy, model, &pool);
             let row = TrackingRow::new(it, state.env_steps, state.wall_s, &last_tracking);
             crate::files::append_csv(&tracking_csv, &row)?;
+            tb.extend(tracking_scalars(&row));
             save_envs(&venv, it, &mut previous_envs)?;
             let ck = checkpoint(&cfg, &spec, &ac, &adam, &state, &rng);
             last_ckpt = save_checkpoint(&ck, out)?;
         }
+        events.scalars(it as i64, &tb)?;
         if let Some(b) = &bar {
             b.set_position(it as u64);
             b.set_message(format!(
@@ -404,6 +371,7 @@ fn scheduled(cfg: &Config, state: &TrainState, venv: &mut VecEnv, adam: &mut Ada
     }
     let now = cfg.at(cfg.schedule.progress(state.iteration, state.env_steps));
     venv.set_reward_weights(&now.reward.weights);
+    venv.set_task(&now.env);
     if cfg.schedule.learning_rate.is_some() {
         adam.lr = now.ppo.learning_rate as f32;
     }
@@ -587,7 +555,7 @@ fn save_checkpoint(ck: &Checkpoint, out: &Path) -> Result<PathBuf, Error> {
     Ok(path)
 }
 
-/// What one iteration's metrics.csv row reports (order: [`metrics_header`]).
+/// What one iteration's metrics.csv row reports (columns: [`metrics_columns`]).
 struct IterationFigures<'a> {
     state: &'a TrainState,
     samples_per_s: f64,
@@ -603,42 +571,121 @@ struct IterationFigures<'a> {
     k_c: f64,
     /// The PPO settings in force (scheduled coefficients included).
     ppo: &'a crate::config::PpoConfig,
+    /// The task in force (scheduled command ranges, push force, noise included).
+    env: &'a crate::config::EnvConfig,
 }
 
-fn metrics_row(f: &IterationFigures) -> Vec<String> {
+/// How a metrics.csv column is written.
+#[derive(Clone, Copy)]
+enum Fmt {
+    Int,
+    Fixed(usize),
+    Sci,
+}
+
+/// One metrics.csv column: its name, its TensorBoard group, its value and format.
+struct Column {
+    name: String,
+    group: &'static str,
+    value: f64,
+    fmt: Fmt,
+}
+
+/// metrics.csv's columns in order, declared once: the CSV header, the CSV row and the
+/// TensorBoard scalars (`group/name`) all come from this list.
+fn metrics_columns(f: &IterationFigures) -> Vec<Column> {
     let st = f.state;
-    let mut row = vec![
-        st.iteration.to_string(),
-        st.env_steps.to_string(),
-        format!("{:.3}", st.wall_s),
-        format!("{:.1}", f.samples_per_s),
-        format!("{:.4}", f.collect_s),
-        format!("{:.4}", f.update_s),
-        format!("{:.6}", f.reward_per_step),
-        f.episodes.to_string(),
-        format!("{:.4}", f.mean_return),
-        format!("{:.2}", f.mean_episode_length),
+    let col = |name: &str, group, value: f64, fmt| Column {
+        name: name.into(),
+        group,
+        value,
+        fmt,
+    };
+    let mut c = vec![
+        col("iteration", "", st.iteration as f64, Fmt::Int),
+        col("env_steps", "perf", st.env_steps as f64, Fmt::Int),
+        col("wall_s", "perf", st.wall_s, Fmt::Fixed(3)),
+        col("samples_per_s", "perf", f.samples_per_s, Fmt::Fixed(1)),
+        col("collect_s", "perf", f.collect_s, Fmt::Fixed(4)),
+        col("update_s", "perf", f.update_s, Fmt::Fixed(4)),
+        col("mean_reward", "train", f.reward_per_step, Fmt::Fixed(6)),
+        col("episodes", "train", f.episodes as f64, Fmt::Int),
+        col("mean_return", "train", f.mean_return, Fmt::Fixed(4)),
+        col(
+            "mean_episode_length",
+            "train",
+            f.mean_episode_length,
+            Fmt::Fixed(2),
+        ),
     ];
-    row.extend(f.term_means.iter().map(|m| format!("{m:.6}")));
+    for (t, m) in TERM_NAMES.iter().zip(f.term_means) {
+        c.push(col(&format!("reward_{t}"), "reward", m, Fmt::Fixed(6)));
+    }
     let s = f.stats;
-    row.extend(
-        [
-            s.policy_loss,
-            s.value_loss,
-            s.entropy,
-            s.kl,
-            s.clip_fraction,
-            s.grad_norm,
-            s.learning_rate,
-            f.action_std,
-            f.k_c,
-            s.mirror_loss,
-            f.ppo.entropy_coef,
-            f.ppo.mirror_loss_coef,
-        ]
-        .map(|v| format!("{v:.6e}")),
-    );
-    row
+    for (name, v) in [
+        ("policy_loss", s.policy_loss),
+        ("value_loss", s.value_loss),
+        ("entropy", s.entropy),
+        ("kl", s.kl),
+        ("clip_fraction", s.clip_fraction),
+        ("grad_norm", s.grad_norm),
+        ("learning_rate", s.learning_rate),
+        ("action_std", f.action_std),
+        ("k_c", f.k_c),
+        ("mirror_loss", s.mirror_loss),
+        ("entropy_coef", f.ppo.entropy_coef),
+        ("mirror_loss_coef", f.ppo.mirror_loss_coef),
+    ] {
+        c.push(col(name, "ppo", v, Fmt::Sci));
+    }
+    let e = f.env;
+    for (name, v) in [
+        ("command_vx_max", e.command.vx[1]),
+        ("command_vy_max", e.command.vy[1]),
+        ("command_wz_max", e.command.wz[1]),
+        ("push_force_max_n", e.push.force_n[1]),
+        ("noise_qd", e.noise.qd),
+    ] {
+        c.push(col(name, "task", v, Fmt::Fixed(4)));
+    }
+    c
+}
+
+/// The learning curve's figures as TensorBoard scalars.
+fn tracking_scalars(r: &TrackingRow) -> Vec<(String, f64)> {
+    [
+        ("e_vx", r.e_vx),
+        ("e_wz", r.e_wz),
+        ("falls", r.falls as f64),
+    ]
+    .map(|(k, v)| (format!("tracking/{k}"), v))
+    .to_vec()
+}
+
+fn csv_header(c: &[Column]) -> String {
+    c.iter()
+        .map(|c| c.name.as_str())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn csv_row(c: &[Column]) -> String {
+    c.iter()
+        .map(|c| match c.fmt {
+            Fmt::Int => format!("{}", c.value as u64),
+            Fmt::Fixed(d) => format!("{:.d$}", c.value),
+            Fmt::Sci => format!("{:.6e}", c.value),
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The columns as TensorBoard scalars (the iteration is the event's step).
+fn scalars(c: &[Column]) -> Vec<(String, f64)> {
+    c.iter()
+        .filter(|c| !c.group.is_empty())
+        .map(|c| (format!("{}/{}", c.group, c.name), c.value))
+        .collect()
 }
 
 fn nan_error(iteration: usize, what: &str, out: &Path) -> Error {

@@ -1,7 +1,7 @@
 //! Leg kinematics from the robot model alone (no simulator): foot positions and velocities
 //! in the body frame, as a state estimator on hardware computes them.
 
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 use super::{JOINTS_PER_LEG, NUM_LEGS, RobotModel};
 
@@ -23,11 +23,8 @@ impl Kinematics {
         let legs = std::array::from_fn(|l| {
             std::array::from_fn(|k| {
                 let j = &model.legs[l].joints[k];
-                let o = j.origin;
-                let t = Translation3::new(o.xyz_m[0], o.xyz_m[1], o.xyz_m[2]);
-                let r = UnitQuaternion::from_euler_angles(o.rpy_rad[0], o.rpy_rad[1], o.rpy_rad[2]);
                 let axis = Unit::new_normalize(Vector3::new(j.axis[0], j.axis[1], j.axis[2]));
-                (Isometry3::from_parts(t, r), axis)
+                (j.origin.isometry(), axis)
             })
         });
         let feet = std::array::from_fn(|l| Point3::from(model.legs[l].foot.center_in_shank_m));

@@ -47,6 +47,14 @@ pub struct Origin {
     pub rpy_rad: [f64; 3],
 }
 
+impl Origin {
+    /// The pose as an isometry (child frame in parent frame).
+    pub fn isometry(&self) -> nalgebra::Isometry3<f64> {
+        let [x, y, z] = self.xyz_m;
+        nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(x, y, z), urdf::rotation(self))
+    }
+}
+
 /// Mass properties of one rigid body, in its link frame.
 #[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Inertial {

@@ -126,6 +126,41 @@ impl HeightGrid {
         }
     }
 
+    /// The grid's vertices within `half_window_m` of (x, y) (world frame, m) and the
+    /// triangles over them (vertex indices, counter-clockwise seen from above), each cell
+    /// split along the p10–p01 diagonal as parry and [`HeightGrid::height_at`] split it:
+    /// the ground as a viewer draws it.
+    pub fn mesh_around(&self, x_m: f32, y_m: f32, half_window_m: f32) -> (Vec<[f32; 3]>, Vec<u32>) {
+        let last = self.n - 1;
+        let index = |v: f32| (v / self.cell_m).clamp(0.0, last as f32);
+        let range = |centre: f32| {
+            let lo = index(centre - half_window_m).floor() as usize;
+            let hi = index(centre + half_window_m).ceil() as usize;
+            (lo, hi.max(lo + 1).min(last))
+        };
+        let (j0, j1) = range(x_m + self.half_size_m);
+        let (i0, i1) = range(self.half_size_m - y_m);
+        let (i0, j0) = (i0.min(i1 - 1), j0.min(j1 - 1));
+        let mut points = Vec::with_capacity((i1 - i0 + 1) * (j1 - j0 + 1));
+        for i in i0..=i1 {
+            for j in j0..=j1 {
+                let x = -self.half_size_m + self.cell_m * j as f32;
+                let y = self.half_size_m - self.cell_m * i as f32;
+                points.push([x, y, self.heights[i + j * self.n]]);
+            }
+        }
+        let w = j1 - j0 + 1;
+        let at = |i: usize, j: usize| ((i - i0) * w + (j - j0)) as u32;
+        let mut indices = Vec::with_capacity(6 * (i1 - i0) * (j1 - j0));
+        for i in i0..i1 {
+            for j in j0..j1 {
+                let (p00, p10, p01, p11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+                indices.extend_from_slice(&[p00, p10, p01, p11, p01, p10]);
+            }
+        }
+        (points, indices)
+    }
+
     /// Largest |height| on the grid (m).
     pub fn max_abs_height_m(&self) -> f32 {
         self.heights.iter().fold(0.0, |m, h| m.max(h.abs()))
@@ -175,5 +210,34 @@ impl Perlin {
         let x2 = lerp(grad(ab, dx, dy - 1.0), grad(bb, dx - 1.0, dy - 1.0), u);
         // With gradients (±1, ±1) 2D Perlin noise peaks at exactly ±1; clamp rounding.
         lerp(x1, x2, v).clamp(-1.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_viewer_mesh_is_the_surface_the_robot_collides_with() {
+        let cfg = TerrainConfig::default();
+        let g = HeightGrid::hills(&cfg, 7);
+        let (points, indices) = g.mesh_around(1.3, -2.1, 1.0);
+        // A 2 m window on a 0.25 m grid: 9 or 10 vertices a side, two triangles a cell.
+        let side = (points.len() as f64).sqrt() as usize;
+        assert_eq!(side * side, points.len());
+        assert!((9..=10).contains(&side), "{side}");
+        assert_eq!(indices.len(), 6 * (side - 1) * (side - 1));
+        for p in &points {
+            assert!((p[2] - g.height_at(p[0], p[1])).abs() < 1e-6, "{p:?}");
+        }
+        for t in indices.chunks(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| points[t[k] as usize]);
+            // Counter-clockwise from above: the normal points up.
+            let cross_z = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            assert!(cross_z > 0.0, "{t:?}");
+            // The centroid lies on the collision surface (the same diagonal split).
+            let m = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
+            assert!((m[2] - g.height_at(m[0], m[1])).abs() < 1e-5, "{m:?}");
+        }
     }
 }
