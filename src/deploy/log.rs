@@ -54,9 +54,9 @@ impl McapLog {
         self.rec.json(topic, t_s, msg);
     }
 
-    /// The live server's port, if there is one.
-    pub fn live_port(&self) -> Option<u16> {
-        self.rec.live_port()
+    /// The live server's URL, if there is one.
+    pub fn live_url(&self) -> Option<String> {
+        self.rec.live_url()
     }
 
     /// Stops a live server; writes a log's summary section and moves it into place.

@@ -76,16 +76,6 @@ pub struct LoopOptions {
     pub live_addr: Option<String>,
 }
 
-/// `HOST:PORT` of a live server that listens on `port`.
-pub fn live_url(sinks: &crate::viz::recorder::Sinks, port: u16) -> String {
-    let addr = sinks
-        .live
-        .as_deref()
-        .unwrap_or(crate::viz::recorder::LIVE_DEFAULT);
-    let host = addr.rsplit_once(':').map_or(addr, |(h, _)| h);
-    format!("{host}:{port}")
-}
-
 impl LoopOptions {
     /// A constant `command` for `duration_s` on the Kalman filter with RG contacts; no
     /// log, no comparison, as fast as it runs.
@@ -214,11 +204,8 @@ pub fn simulate(
     let mut log = (sinks.any())
         .then(|| McapLog::create(&sinks, model, terrain))
         .transpose()?;
-    if let Some(port) = log.as_ref().and_then(McapLog::live_port) {
-        eprintln!(
-            "rhyloc deploy: live on ws://{} (Foxglove: Open connection)",
-            live_url(&sinks, port)
-        );
+    if let Some(url) = log.as_ref().and_then(McapLog::live_url) {
+        eprintln!("rhyloc deploy: live on {url} (Foxglove: Open connection)");
     }
     let mut summary = run(&mut drv, policy, model, runtime, run_opts, |p| {
         if let Some(l) = log.as_mut() {

@@ -44,11 +44,8 @@ pub fn record(
     realtime: bool,
 ) -> Result<Option<PathBuf>, Error> {
     let rec = Recorder::open(sinks, &TOPICS)?;
-    if let Some(port) = rec.live_port() {
-        eprintln!(
-            "rhyloc eval: live on ws://{} (Foxglove: Open connection)",
-            crate::deploy::live_url(sinks, port)
-        );
+    if let Some(url) = rec.live_url() {
+        eprintln!("rhyloc eval: live on {url} (Foxglove: Open connection)");
     }
     let wall0 = std::time::Instant::now();
     let setup = &protocol.setup;

@@ -73,7 +73,8 @@ pub struct Recorder {
     /// Keeps the channels' context alive while the file is written.
     _context: Arc<Context>,
     file: Option<LogFile>,
-    server: Option<foxglove::WebSocketServerHandle>,
+    /// The live server and the host it listens on.
+    server: Option<(foxglove::WebSocketServerHandle, String)>,
     transforms: Channel<FrameTransforms>,
     scenes: BTreeMap<&'static str, Channel<SceneUpdate>>,
     json: BTreeMap<&'static str, Arc<RawChannel>>,
@@ -145,10 +146,8 @@ impl Recorder {
             .as_deref()
             .map(|p| open_file(&context, p))
             .transpose()?;
-        let server = sinks
-            .live
-            .as_deref()
-            .map(|a| start_server(&context, a))
+        let server = (sinks.live.as_deref())
+            .map(|a| Ok::<_, Error>((start_server(&context, a)?, parse_addr(a)?.0)))
             .transpose()?;
         let transforms = context
             .channel_builder(super::frames::TOPIC)
@@ -184,7 +183,14 @@ impl Recorder {
 
     /// The live server's port, if there is one.
     pub fn live_port(&self) -> Option<u16> {
-        self.server.as_ref().map(|s| s.port())
+        self.server.as_ref().map(|(s, _)| s.port())
+    }
+
+    /// The live server's URL (`ws://HOST:PORT`, the port it got), if there is one.
+    pub fn live_url(&self) -> Option<String> {
+        self.server
+            .as_ref()
+            .map(|(s, host)| format!("ws://{host}:{}", s.port()))
     }
 
     /// Writes link frames at `t_s` (simulated seconds).
@@ -212,7 +218,7 @@ impl Recorder {
     /// Stops the live server and, for a log, writes the summary section, flushes and
     /// moves the file into place (its path returned).
     pub fn finish(self) -> Result<Option<PathBuf>, Error> {
-        if let Some(server) = self.server {
+        if let Some((server, _)) = self.server {
             server.stop().wait_blocking();
         }
         let Some(LogFile { handle, tmp, path }) = self.file else {
