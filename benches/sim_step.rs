@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("physics_step_{gait:?}").to_lowercase(), |b| {
             b.iter(|| {
                 if n.is_multiple_of(20) {
-                    sim.set_q_target(&gait_targets(gait, sim.time_s(), &sim.state()));
+                    sim.set_q_target(&gait_targets(&model, gait, sim.time_s(), &sim.state()));
                 }
                 n += 1;
                 sim.step();

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use rand::{Rng, SeedableRng};
 
+use crate::Error;
 use crate::config::{Config, SimConfig, TerrainKind};
 use crate::env::vec_env::VecEnv;
 use crate::robot::RobotModel;
@@ -35,6 +36,12 @@ pub struct BenchReport {
     pub physics_step_us: f64,
     /// The same for a robot standing still.
     pub physics_step_us_stand: f64,
+    /// The trot with thighs and shanks colliding with the ground too
+    /// (`sim.leg_ground_collision`), as primitives.
+    pub physics_step_us_legs_collide: f64,
+    /// The same with every collision shape but the feet a convex hull (what a mesh
+    /// collides as): each primitive's tessellation, 16 segments around, as a hull.
+    pub physics_step_us_legs_collide_hulls: f64,
     /// Physics steps per second of `robots` trotting robots on one thread.
     pub physics_steps_per_s_one_core: f64,
     /// The same robots over all cores (one pinned worker per core).
@@ -83,7 +90,7 @@ pub fn video_frame_ms(model: &RobotModel, cfg: &SimConfig) -> Result<(f64, f64),
         let mut times = Vec::with_capacity(VIDEO_FRAMES);
         for k in 0..VIDEO_FRAMES {
             for _ in 0..steps {
-                sim.set_q_target(&gait_targets(Gait::Trot, sim.time_s(), &sim.state()));
+                sim.set_q_target(&gait_targets(model, Gait::Trot, sim.time_s(), &sim.state()));
                 sim.step_n(per_sample);
             }
             let st = sim.state();
@@ -202,7 +209,7 @@ pub fn physics_step_us(model: &RobotModel, cfg: &SimConfig, gait: Gait) -> f64 {
     let per_sample = (SAMPLE_PERIOD_S / cfg.dt_s).round() as usize;
     let run = |sim: &mut Sim, steps: usize| {
         for _ in 0..steps / per_sample {
-            sim.set_q_target(&gait_targets(gait, sim.time_s(), &sim.state()));
+            sim.set_q_target(&gait_targets(model, gait, sim.time_s(), &sim.state()));
             sim.step_n(per_sample);
         }
     };
@@ -215,6 +222,38 @@ pub fn physics_step_us(model: &RobotModel, cfg: &SimConfig, gait: Gait) -> f64 {
         })
         .collect();
     median(times)
+}
+
+/// `model` with every collision shape but the feet replaced by the convex hull of its
+/// tessellation: the robot as a URDF with collision meshes would give it.
+pub fn as_hulls(model: &RobotModel) -> Result<RobotModel, crate::Error> {
+    use crate::robot::{Body, Origin, Shape, mesh};
+    let hull_of = |b: &mut Body, foot: Option<&crate::robot::Foot>| -> Result<(), crate::Error> {
+        for c in &mut b.colliders {
+            if crate::viz::scene::is_foot(&c.shape, &c.origin, foot) {
+                continue;
+            }
+            let tris: mesh::Triangles =
+                crate::video::shapes::tessellate(&c.shape, &Origin::default())
+                    .iter()
+                    .map(|t| t.map(|p| [p.x, p.y, p.z]))
+                    .collect();
+            let hull = mesh::hull(&tris).map_err(|e| Error::invalid("bench", e))?;
+            c.shape = Shape::ConvexHull {
+                hull: std::sync::Arc::new(hull),
+            };
+        }
+        Ok(())
+    };
+    let mut m = model.clone();
+    hull_of(&mut m.trunk, None)?;
+    for leg in &mut m.legs {
+        let foot = leg.foot.clone();
+        for b in &mut leg.bodies {
+            hull_of(b, Some(&foot))?;
+        }
+    }
+    Ok(m)
 }
 
 /// Physics steps per second of `robots` trotting robots on one thread and on all cores,
@@ -232,7 +271,7 @@ pub fn throughput(model: &RobotModel, cfg: &SimConfig, robots: usize) -> (f64, f
         for _ in 0..samples {
             pool.install(|| {
                 sims.par_iter_mut().for_each(|s| {
-                    s.set_q_target(&gait_targets(Gait::Trot, s.time_s(), &s.state()));
+                    s.set_q_target(&gait_targets(model, Gait::Trot, s.time_s(), &s.state()));
                     s.step_n(per_sample);
                 })
             });
@@ -256,6 +295,12 @@ pub fn run(model: &RobotModel, full: &Config) -> Result<BenchReport, crate::Erro
     let cfg = &full.sim;
     let trot_us = physics_step_us(model, cfg, Gait::Trot);
     let stand_us = physics_step_us(model, cfg, Gait::Stand);
+    let legs = SimConfig {
+        leg_ground_collision: true,
+        ..cfg.clone()
+    };
+    let legs_us = physics_step_us(model, &legs, Gait::Trot);
+    let hulls_us = physics_step_us(&as_hulls(model)?, &legs, Gait::Trot);
     let (one, all, speedup) = throughput(model, cfg, THROUGHPUT_ROBOTS);
     let env_cfg = Config {
         env: crate::config::EnvConfig {
@@ -270,6 +315,8 @@ pub fn run(model: &RobotModel, full: &Config) -> Result<BenchReport, crate::Erro
     Ok(BenchReport {
         physics_step_us: trot_us,
         physics_step_us_stand: stand_us,
+        physics_step_us_legs_collide: legs_us,
+        physics_step_us_legs_collide_hulls: hulls_us,
         physics_steps_per_s_one_core: one,
         physics_steps_per_s_all_cores: all,
         parallel_speedup: speedup,

@@ -209,6 +209,21 @@ impl Default for TerrainConfig {
     }
 }
 
+/// TOML text of `file` deserialised, or one line naming the file, the line and what is
+/// wrong (an unknown key, a wrong type, bad syntax).
+pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, Error> {
+    toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| format!(" (line {})", text[..s.start].matches('\n').count() + 1))
+            .unwrap_or_default();
+        Error::Config {
+            file: file.into(),
+            msg: format!("{}{at}", e.message().trim()),
+        }
+    })
+}
+
 /// Checks `lo <= v <= hi` (and finiteness) for key `key` of `file`.
 pub fn check_range(file: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), Error> {
     if v.is_finite() && v >= lo && v <= hi {
@@ -598,16 +613,7 @@ impl Config {
 
     /// Parses and checks TOML text; `file` names it in messages.
     pub fn parse(text: &str, file: &str) -> Result<Config, Error> {
-        let cfg: Config = toml::from_str(text).map_err(|e| {
-            let at = e
-                .span()
-                .map(|s| format!(" (line {})", text[..s.start].matches('\n').count() + 1))
-                .unwrap_or_default();
-            Error::Config {
-                file: file.into(),
-                msg: format!("{}{at}", e.message().trim()),
-            }
-        })?;
+        let cfg: Config = from_toml(text, file)?;
         cfg.validate(file)?;
         Ok(cfg)
     }
@@ -636,16 +642,24 @@ impl Config {
     /// The gate compares term 1's reward with its weight, so that weight must stay
     /// positive, and it drives the k_c rule, which a k_c schedule would replace.
     fn validate_tracking_gate(&self, file: &str) -> Result<(), Error> {
+        if self.schedule.k_c.is_some() {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: "curriculum.tracking_gate: it gates the rule k_c ← k_c^k_d, which \
+                      schedule.k_c replaces: use one of them"
+                    .into(),
+            });
+        }
+        self.validate_forward_weight(file, "curriculum.tracking_gate")
+    }
+
+    /// A gate on term 1 (`key`) measures its reward against its weight, which must then
+    /// stay above 0 wherever it is scheduled.
+    fn validate_forward_weight(&self, file: &str, key: &str) -> Result<(), Error> {
         let bad = |msg: String| Error::Config {
             file: file.into(),
-            msg: format!("curriculum.tracking_gate: {msg}"),
+            msg: format!("{key}: {msg}"),
         };
-        if self.schedule.k_c.is_some() {
-            return Err(bad(
-                "it gates the rule k_c ← k_c^k_d, which schedule.k_c replaces: use one of them"
-                    .into(),
-            ));
-        }
         let name = TERM_NAMES[crate::reward::FORWARD_VELOCITY];
         let fixed = self.reward.weights.0[crate::reward::FORWARD_VELOCITY];
         let scheduled = self.schedule.reward_weights.get(name);
@@ -667,6 +681,10 @@ impl Config {
             file: file.into(),
             msg: format!("schedule.{key}: {msg}"),
         };
+        check_range(file, "schedule.start_share", s.start_share, 0.0, 1.0)?;
+        if s.start_share > 0.0 {
+            self.validate_forward_weight(file, "schedule.start_share")?;
+        }
         let vx_min = self.env.command.vx[0];
         let curves = [
             ("k_c", &s.k_c, 0.0, 1.0),

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::config::{SimConfig, TerrainKind};
 use crate::error::Error;
-use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
+use crate::robot::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
 use crate::sim::{RESET_CLEARANCE_M, RobotState, Sim, Terrain};
 
 /// Joint targets to follow.
@@ -40,10 +40,9 @@ impl std::str::FromStr for Gait {
 
 /// Gain of the `Balance` posture loop.
 pub const BALANCE_POSTURE_GAIN: f32 = 3.0;
-/// Scripted trot: step frequency (Hz), hip swing amplitude and knee lift (rad).
+/// Scripted trot: step frequency (Hz); its hip swing and knee lift are the robot
+/// profile's (`[gait]`).
 pub const TROT_FREQ_HZ: f32 = 2.5;
-pub const TROT_HIP_AMPLITUDE_RAD: f32 = 0.15;
-pub const TROT_KNEE_LIFT_RAD: f32 = 0.5;
 /// Time at which `push_newtons` starts (s) and how long it lasts (s), docs/spec.md §3.
 pub const PUSH_START_S: f64 = 1.0;
 pub const PUSH_DURATION_S: f64 = 0.2;
@@ -116,8 +115,11 @@ pub struct Report {
 }
 
 /// Joint targets of `gait` at time `t_s` for the robot in state `s`.
-pub fn gait_targets(gait: Gait, t_s: f64, s: &RobotState) -> [f32; NUM_JOINTS] {
-    let mut q = robot::q_ref().map(|v| v as f32);
+pub fn gait_targets(model: &RobotModel, gait: Gait, t_s: f64, s: &RobotState) -> [f32; NUM_JOINTS] {
+    let mut q = model.q_ref_rad().map(|v| v as f32);
+    let g = &model.profile.gait;
+    let (hip_amplitude_rad, knee_lift_rad) =
+        (g.trot_hip_amplitude_rad as f32, g.trot_knee_lift_rad as f32);
     if gait == Gait::Balance {
         let q0 = q;
         for j in 0..NUM_JOINTS {
@@ -136,8 +138,8 @@ pub fn gait_targets(gait: Gait, t_s: f64, s: &RobotState) -> [f32; NUM_JOINTS] {
             let psi = phase + offset;
             // ψ ∈ [0, π) swing: knee lifts, hip swings forward; [π, 2π) stance: hip back.
             let j = leg * JOINTS_PER_LEG;
-            q[j + 1] -= TROT_HIP_AMPLITUDE_RAD * psi.cos();
-            q[j + 2] += TROT_KNEE_LIFT_RAD * psi.sin().max(0.0);
+            q[j + 1] -= hip_amplitude_rad * psi.cos();
+            q[j + 2] += knee_lift_rad * psi.sin().max(0.0);
         }
     }
     q
@@ -148,7 +150,7 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
     sc.validate()?;
     let terrain = Terrain::new(sc.terrain, &cfg.terrain, sc.seed);
     let mut sim = Sim::new(model, cfg, terrain);
-    let q0 = robot::q_ref().map(|v| v as f32);
+    let q0 = model.q_ref_rad().map(|v| v as f32);
     sim.reset(
         rapier3d::math::Vector::ZERO,
         0.0,
@@ -171,7 +173,7 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
             pushed = true;
         }
         let s = sim.state();
-        sim.set_q_target(&gait_targets(sc.gait, sim.time_s(), &s));
+        sim.set_q_target(&gait_targets(model, sc.gait, sim.time_s(), &s));
         sim.step_n(steps_per_sample);
         let s = sim.state();
         fell |= s.trunk_contact;

@@ -85,6 +85,13 @@ impl Curve {
 #[serde(deny_unknown_fields, default)]
 pub struct Schedule {
     pub over: Axis,
+    /// Start the clock once the robot walks: it stays at 0 (every curve at its first value)
+    /// until the first iteration whose forward-velocity reward (term 1) per step reaches
+    /// this share of the term's weight, and counts from that iteration on (0: from the
+    /// first step). Performance-gated, as legged_gym's curricula level up: a run that finds
+    /// walking late gets the harder task, the lower entropy and the later weights late too.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub start_share: f64,
     /// The curriculum factor on reward terms 4–15; replaces the rule k_c ← k_c^k_d.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k_c: Option<Curve>,
@@ -131,6 +138,17 @@ impl Schedule {
             && self.noise_scale.is_none()
     }
 
+    /// The schedule's clock after `iterations` and `env_steps`: the axis value, or with
+    /// `start_share` the axis value since `started` (the axis value of the iteration that
+    /// met it; 0 until then).
+    pub fn clock(&self, iterations: usize, env_steps: u64, started: Option<f64>) -> f64 {
+        let x = self.progress(iterations, env_steps);
+        if self.start_share <= 0.0 {
+            return x;
+        }
+        started.map_or(0.0, |s| (x - s).max(0.0))
+    }
+
     /// Where a run stands on this schedule's axis after `iterations` iterations and
     /// `env_steps` environment steps.
     pub fn progress(&self, iterations: usize, env_steps: u64) -> f64 {
@@ -141,9 +159,24 @@ impl Schedule {
     }
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_gated_clock_holds_at_zero_then_counts_from_the_start() {
+        let mut s = Schedule::default();
+        assert_eq!(s.clock(3, 5000, None), 5000.0, "ungated: the axis itself");
+        s.start_share = 0.5;
+        assert_eq!(s.clock(3, 5000, None), 0.0, "gated, not yet met");
+        assert_eq!(s.clock(3, 5000, Some(4000.0)), 1000.0);
+        s.over = Axis::Iterations;
+        assert_eq!(s.clock(7, 5000, Some(2.0)), 5.0);
+    }
 
     #[test]
     fn a_curve_interpolates_and_holds_its_ends() {

@@ -43,6 +43,8 @@ pub struct SweepSpec {
     pub out: PathBuf,
     /// The `rhyloc` executable the job lines call.
     pub bin: String,
+    /// The robot profile every job trains on (`--robot`); none = the bundled robot.
+    pub robot: Option<PathBuf>,
 }
 
 /// One training job of a sweep.
@@ -207,6 +209,13 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                 );
                 if let Some(it) = spec.iterations {
                     let _ = write!(command, " --iterations {it}");
+                }
+                if let Some(r) = &spec.robot {
+                    let _ = write!(
+                        command,
+                        " --robot {}",
+                        shell_quote(&r.display().to_string())
+                    );
                 }
                 jobs.push(Job {
                     name,
@@ -404,6 +413,7 @@ mod tests {
             iterations: Some(50),
             out: "sweeps/x".into(),
             bin: "rhyloc".into(),
+            robot: None,
         }
     }
 

@@ -2,24 +2,9 @@
 
 use std::process::Command;
 
-fn rhyloc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rhyloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs rhyloc")
-}
-
-/// Runs rhyloc and asserts success, showing its stderr otherwise.
-fn succeeds(args: &[&str]) -> std::process::Output {
-    let out = rhyloc(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+#[path = "common/cli.rs"]
+mod run;
+use run::{fails, rhyloc, succeeds};
 
 /// Trains configs/quick.toml for `iterations` into a fresh `dir`.
 fn train_quick(dir: &std::path::Path, iterations: &str) {
@@ -37,10 +22,7 @@ fn train_quick(dir: &std::path::Path, iterations: &str) {
 }
 
 fn fails_with(args: &[&str], needle: &str) {
-    let out = rhyloc(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} succeeded");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    let err = fails(args);
     assert!(err.contains(needle), "{args:?}: {err}");
 }
 
@@ -751,6 +733,64 @@ fn train_follows_its_schedule_and_resumes_on_it() {
     ] {
         assert_eq!(column(&resumed, name), column(&straight, name), "{name}");
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `schedule.start_share`: the clock holds every curve at its first value until term 1
+/// reaches the share (1.0: never, in two iterations of a robot that has not learnt to
+/// walk), and counts from the iteration that met it (a share any iteration meets: from
+/// iteration 1), which the run says in one line.
+#[test]
+fn a_gated_schedule_waits_for_its_share_then_counts_from_it() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-gate-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, share: &str| {
+        let p = dir.join(name);
+        std::fs::write(
+            &p,
+            format!(
+                "[env]\nmode = \"rhy_inc\"\nnum_envs = 32\nhills_fraction = 0.0\n\
+                 [ppo]\nnum_steps = 8\ncheckpoint_every = 2\ndesired_kl = 0.0\n\
+                 [schedule]\nover = \"iterations\"\nstart_share = {share}\n\
+                 entropy_coef = [[1, 0.01], [3, 0.0]]\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    let train = |config: &std::path::Path, out: &str| {
+        let out = dir.join(out);
+        let o = succeeds(&[
+            "train",
+            "--quiet",
+            "--eval-every",
+            "0",
+            "--iterations",
+            "4",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        (
+            metrics_column(&out, "entropy_coef"),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (never, log) = train(&write("never.toml", "1.0"), "never");
+    assert_eq!(never, [0.01; 4]);
+    assert!(!log.contains("the schedule starts"), "{log}");
+    let (first, log) = train(&write("first.toml", "1e-9"), "first");
+    // Met after iteration 1 (x = 1): iteration i runs at clock (i − 1) − 1.
+    let want = [0.01, 0.01, 0.01, 0.005];
+    for (g, w) in first.iter().zip(want) {
+        assert!((g - w).abs() < 1e-9, "{first:?}");
+    }
+    assert!(
+        log.contains("the schedule starts after iteration 1"),
+        "{log}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -70,7 +70,7 @@ fn estimator_error_on_trot(with_contacts: bool, accel_bias: f64) -> f64 {
     let (mut err, mut n) = (0.0, 0);
     for k in 0..600 {
         let s = sim.state();
-        sim.set_q_target(&gait_targets(Gait::Trot, s.time_s, &s));
+        sim.set_q_target(&gait_targets(&m, Gait::Trot, s.time_s, &s));
         sim.step_n(20);
         let s = sim.state();
         let r = quat(s.base_rot_world);

@@ -65,7 +65,7 @@ fn trot_lifts_feet_and_moves_forward() {
     let start = sim.state().base_pos_world_m;
     for _ in 0..300 {
         let s = sim.state();
-        sim.set_q_target(&scenario::gait_targets(Gait::Trot, sim.time_s(), &s));
+        sim.set_q_target(&scenario::gait_targets(&m, Gait::Trot, sim.time_s(), &s));
         sim.step_n(20);
         for (l, c) in sim.state().foot_contact.iter().enumerate() {
             airborne[l] += usize::from(!c);
@@ -324,7 +324,7 @@ fn a_snapshot_continues_bit_for_bit() {
         let drive = |s: &mut Sim, samples: usize| {
             for _ in 0..samples {
                 let st = s.state();
-                s.set_q_target(&scenario::gait_targets(Gait::Trot, s.time_s(), &st));
+                s.set_q_target(&scenario::gait_targets(&m, Gait::Trot, s.time_s(), &st));
                 s.step_n(20);
             }
         };

@@ -111,7 +111,7 @@ fn a_missing_leg_is_named() {
 }
 
 #[test]
-fn a_mesh_collision_is_refused_with_the_link() {
+fn a_mesh_in_urdf_text_without_a_folder_is_refused_with_the_link() {
     let mesh = BUNDLED.replacen(
         r#"<collision><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><capsule radius="0.01" length="0.16"/></geometry></collision>"#,
         r#"<collision><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><mesh filename="shank.stl"/></geometry></collision>"#,
@@ -119,7 +119,7 @@ fn a_mesh_collision_is_refused_with_the_link() {
     );
     let e = err_of(&mesh);
     assert!(
-        e.contains("link 'FR_shank'") && e.contains("shank.stl"),
+        e.contains("link 'FR_shank'") && e.contains("shank.stl") && e.contains("URDF's folder"),
         "{e}"
     );
 }

@@ -19,15 +19,16 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), Error> {
     let Args {
-        robot: super::RobotArg { urdf },
+        robot,
         solver_iterations,
         json,
     } = args;
-    let cfg = Config {
-        sim: sim_config(solver_iterations)?,
+    let model = load_robot(&robot)?;
+    let mut cfg = Config {
+        sim: sim_config(solver_iterations, &model)?,
         ..Config::default()
     };
-    let model = load_robot(urdf)?;
+    cfg.env.pos_scale_rad = model.profile.action.pos_scale_rad;
     let report = bench::run(&model, &cfg)?;
     report::print(&report, json);
     Ok(())

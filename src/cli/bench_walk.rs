@@ -34,15 +34,26 @@ pub fn run(args: Args) -> Result<(), Error> {
         seed,
         minutes,
         out,
-        robot: super::RobotArg { urdf },
+        robot,
         json,
     } = args;
     check_range("--minutes", minutes, 0.001, 600.0, " min")?;
-    let cfg = match &config {
-        Some(path) => Config::load(path)?,
-        None => rhyloc::bundled::walk_config()?,
+    let model = load_robot(&robot)?;
+    let (mut cfg, text, file) = match &config {
+        Some(path) => (
+            Config::load(path)?,
+            rhyloc::files::read_text(path, "cannot read config")?,
+            path.display().to_string(),
+        ),
+        None => (
+            rhyloc::bundled::walk_config()?,
+            rhyloc::bundled::WALK_CONFIG.to_string(),
+            format!("{} (bundled)", rhyloc::bundled::WALK_CONFIG_NAME),
+        ),
     };
-    let model = load_robot(urdf)?;
+    model
+        .profile
+        .apply_config(&mut cfg, &model, Some(&text), &file)?;
     let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
     report::print(&r, json);
     Ok(())

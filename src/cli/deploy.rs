@@ -101,7 +101,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         fault,
         estimator,
         seed,
-        robot: super::RobotArg { urdf },
+        robot,
         json,
     } = args;
     let duration = duration.unwrap_or(if teleop {
@@ -145,7 +145,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         },
         seed,
     };
-    let model = load_robot(urdf)?;
+    let model = load_robot(&robot)?;
     let mut opts = opts;
     let keys = if teleop {
         let policy = match &opts.policy {

@@ -91,13 +91,13 @@ pub fn run(args: Args) -> Result<(), Error> {
         video,
         command,
         realtime,
-        robot: super::RobotArg { urdf },
+        robot,
         json,
     } = args;
     check_range("--seconds", seconds, 2.0, 3600.0, "")?;
     if let Some(dir) = sweep {
         let out = out.unwrap_or_else(|| dir.clone());
-        let model = load_robot(urdf)?;
+        let model = load_robot(&robot)?;
         let t = rhyloc::eval::sweep_table::sweep_table(&dir, &out, &model, &pinned_pool(0))?;
         report::print(&t, json);
         return Ok(());
@@ -109,7 +109,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     }
     let checkpoint = checkpoint.expect("clap requires --checkpoint without --run or --sweep");
     let policy = Policy::load(&checkpoint)?;
-    let model = load_robot(urdf)?;
+    let model = load_robot(&robot)?;
     if let Some(why) = policy.spec.mismatch(&model) {
         return Err(Error::invalid(
             "--checkpoint",

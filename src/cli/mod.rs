@@ -15,30 +15,33 @@ use std::path::PathBuf;
 use rhyloc::config::SimConfig;
 use rhyloc::{Error, robot};
 
-/// `--urdf`, shared by every command that simulates the robot.
+/// `--robot` and `--urdf`, shared by every command that simulates the robot.
 #[derive(clap::Args)]
 pub struct RobotArg {
-    /// Robot description [default: assets/mini_cheetah.urdf, bundled]
+    /// Robot profile (TOML: URDF, standing pose, PD gains, limits; docs/robots.md)
+    /// [default: assets/robots/mini_cheetah.toml, bundled]
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Robot description, instead of the profile's URDF [default: the profile's]
     #[arg(long)]
     pub urdf: Option<PathBuf>,
 }
 
-/// The default simulator configuration with the command line's overrides, checked.
-pub fn sim_config(solver_iterations: usize) -> Result<SimConfig, Error> {
-    let cfg = SimConfig {
+/// The default simulator configuration with the robot profile's gains and limits and the
+/// command line's overrides, checked.
+pub fn sim_config(solver_iterations: usize, model: &robot::RobotModel) -> Result<SimConfig, Error> {
+    let mut cfg = SimConfig {
         solver_iterations,
         ..SimConfig::default()
     };
+    model.profile.apply_sim(&mut cfg, model, &model.source)?;
     cfg.validate("command line")?;
     Ok(cfg)
 }
 
-/// The robot from `--urdf`, or the bundled one.
-pub fn load_robot(urdf: Option<PathBuf>) -> Result<robot::RobotModel, Error> {
-    match urdf {
-        Some(path) => robot::urdf::load(&path),
-        None => robot::bundled(),
-    }
+/// The robot of `--robot` and `--urdf`, or the bundled one.
+pub fn load_robot(arg: &RobotArg) -> Result<robot::RobotModel, Error> {
+    robot::load(arg.robot.as_deref(), arg.urdf.as_deref())
 }
 
 /// A finite `value` of `flag` in [lo, hi] (`unit` follows the bounds in the message).

@@ -38,7 +38,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), Error> {
     let Args {
-        robot: super::RobotArg { urdf },
+        robot,
         terrain,
         gait,
         seconds,
@@ -57,8 +57,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         seed,
     };
     sc.validate()?;
-    let model = load_robot(urdf)?;
-    let report = scenario::run(&model, &sim_config(solver_iterations)?, &sc)?;
+    let model = load_robot(&robot)?;
+    let report = scenario::run(&model, &sim_config(solver_iterations, &model)?, &sc)?;
     report::print(&report, json);
     Ok(())
 }

@@ -42,6 +42,9 @@ pub struct Args {
     /// Jobs at a time with --run (each gets its share of the cores)
     #[arg(short = 'j', long = "jobs", default_value_t = 1)]
     pub jobs: usize,
+    /// Robot profile every job trains on [default: the bundled Mini Cheetah]
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<(), Error> {
@@ -57,6 +60,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         bin,
         run,
         jobs,
+        robot,
     } = args;
     if iterations == Some(0) {
         return Err(Error::invalid("--iterations", "must be at least 1"));
@@ -71,8 +75,17 @@ pub fn run(args: Args) -> Result<(), Error> {
             .display()
             .to_string(),
     };
+    let mut base = Config::load(&config)?;
+    if let Some(r) = &robot {
+        let model = rhyloc::robot::load(Some(r), None)?;
+        let text = rhyloc::files::read_text(&config, "cannot read config")?;
+        let file = config.display().to_string();
+        model
+            .profile
+            .apply_config(&mut base, &model, Some(&text), &file)?;
+    }
     let spec = rhyloc::sweep::SweepSpec {
-        config: Config::load(&config)?,
+        config: base,
         config_file: config,
         seeds: rhyloc::sweep::parse_seeds(&seeds)?,
         modes: match modes {
@@ -85,6 +98,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         iterations,
         out: out.clone(),
         bin,
+        robot,
     };
     let manifest = rhyloc::sweep::write(&spec)?;
     println!(

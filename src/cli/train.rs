@@ -54,7 +54,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         iterations,
         resume,
         init,
-        robot: super::RobotArg { urdf },
+        robot,
         minutes,
         eval_every,
         quiet,
@@ -66,9 +66,15 @@ pub fn run(args: Args) -> Result<(), Error> {
         check_range("--minutes", m, 0.01, 1e6, " min")?;
     }
     check_range("--eval-every", eval_every, 0.0, 1e6, " min")?;
+    let model = load_robot(&robot)?;
     let start = match (config, resume) {
         (Some(c), None) => {
-            let config = Box::new(Config::load(&c)?);
+            let mut config = Box::new(Config::load(&c)?);
+            let text = rhyloc::files::read_text(&c, "cannot read config")?;
+            let file = c.display().to_string();
+            model
+                .profile
+                .apply_config(&mut config, &model, Some(&text), &file)?;
             match init {
                 Some(from) => Start::Init { config, from },
                 None => Start::Fresh(config),
@@ -77,7 +83,6 @@ pub fn run(args: Args) -> Result<(), Error> {
         (None, Some(r)) => Start::Resume(r),
         _ => unreachable!("clap enforces exactly one of --config and --resume"),
     };
-    let model = load_robot(urdf)?;
     let out_dir = out.clone();
     let opts = TrainOptions {
         out_dir: out,

@@ -153,7 +153,7 @@ impl MockDriver {
         sim_cfg.validate("command line")?;
         let terrain = Terrain::new(world.terrain, &sim_cfg.terrain, world.seed);
         let mut sim = Sim::new(model, &sim_cfg, terrain);
-        let q_ref = crate::robot::q_ref().map(|v| v as f32);
+        let q_ref = model.q_ref_rad().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q_ref, sim::RESET_CLEARANCE_M);
         Ok(MockDriver::new(sim, world))
     }

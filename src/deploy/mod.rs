@@ -41,8 +41,6 @@ pub use parse::{
 };
 use safety::{Notice, Safety};
 
-/// Damping of the safe mode (N·m·s/rad); kp is 0.
-pub const SAFE_MODE_KD: f32 = 1.0;
 /// Tracking errors are scored from this time on (s), after the start-up transient.
 pub const SCORE_FROM_S: f64 = 1.0;
 
@@ -408,6 +406,7 @@ pub fn run<D: Driver>(
     mut on_period: impl FnMut(&Period),
 ) -> Result<DeploySummary, Error> {
     let spec = &policy.spec;
+    let safe_kd = spec.profile()?.actuator.safe_mode_kd as f32;
     if !spec.mode().has_rg() && !opts.no_rg_contacts {
         return Err(Error::invalid(
             "--policy",
@@ -463,7 +462,7 @@ pub fn run<D: Driver>(
             let cmds = if safe.is_empty() {
                 pd_commands(runtime.q_hat(), spec)
             } else {
-                safe_commands()
+                safe_commands(safe_kd)
             };
             drv.write(&cmds).map_err(driver_err)?;
             on_period(&Period {
@@ -506,10 +505,10 @@ pub fn run<D: Driver>(
                 pd_commands(runtime.apply(spec, &action), spec)
             } else {
                 enter_safe_mode(&mut safe, t, "policy output is not finite".into());
-                safe_commands()
+                safe_commands(safe_kd)
             }
         } else {
-            safe_commands()
+            safe_commands(safe_kd)
         };
         drv.write(&cmds).map_err(driver_err)?;
         let marked = opts.marked_window_s.is_some_and(|[a, b]| t >= a && t < b);
@@ -609,10 +608,11 @@ fn to_f64(a: &[f32; NUM_JOINTS]) -> [f64; NUM_JOINTS] {
     a.map(|v| v as f64)
 }
 
-/// Damping only: what a motor does in the safe mode.
-fn safe_commands() -> [MotorCommand; NUM_JOINTS] {
+/// Damping only (`kd` N·m·s/rad, the robot profile's `safe_mode_kd`): what a motor does
+/// in the safe mode.
+fn safe_commands(kd: f32) -> [MotorCommand; NUM_JOINTS] {
     [MotorCommand {
-        kd: SAFE_MODE_KD,
+        kd,
         ..Default::default()
     }; NUM_JOINTS]
 }

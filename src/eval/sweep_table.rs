@@ -98,6 +98,12 @@ pub fn sweep_table(
                     return Ok(row);
                 }
                 let policy = Policy::load(&ckpt)?;
+                if let Some(why) = policy.spec.mismatch(model) {
+                    return Err(Error::invalid(
+                        "--sweep",
+                        format!("{}: {why}", ckpt.display()),
+                    ));
+                }
                 if let Ok((_, track)) = read_run(&job.run)
                     && let Some(last) = track.last()
                 {

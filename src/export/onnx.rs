@@ -120,7 +120,7 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         "none (this mode has no rhythm generator)"
     };
     let a = &spec.actuator;
-    let entries: Vec<(&str, String)> = vec![
+    let mut entries: Vec<(&str, String)> = vec![
         ("mode", mode.name().into()),
         ("robot", spec.robot.clone()),
         ("joint_order", spec.joint_names.join(",")),
@@ -199,6 +199,10 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         ("iteration", policy.iteration.to_string()),
         ("env_steps", policy.env_steps.to_string()),
     ];
+    if let Some(profile) = &spec.robot_profile {
+        // The whole profile (TOML): pose, gains, limits of a robot other than the bundled one.
+        entries.push(("robot_profile", profile.clone()));
+    }
     entries
         .into_iter()
         .map(|(k, v)| (format!("{META_PREFIX}{k}"), v))

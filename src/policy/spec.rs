@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::action::{ActionMode, JointCommand};
 use crate::config::Config;
-use crate::robot::{self, JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel};
+use crate::robot::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel, RobotProfile};
 use crate::sim::Actuator;
 
 /// The sensor latency a policy was trained and evaluated with (ms). It applies to the
@@ -42,6 +42,10 @@ pub struct RuntimeSpec {
     /// to the torque–speed line in the direction of motion.
     pub actuator: Actuator,
     pub latency: LatencySpec,
+    /// The robot profile (TOML) of a robot other than the bundled Mini Cheetah; absent for
+    /// the bundled one, whose profile the runtime knows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_profile: Option<String>,
 }
 
 /// `FR_abad`, … in joint order.
@@ -71,7 +75,7 @@ impl RuntimeSpec {
                 pos_scale_rad: e.pos_scale_rad as f32,
                 // Eq. 3: Δq_max = q̇_max·T.
                 dq_max_rad: (cfg.sim.speed_limit_rad_s * e.policy_dt_s) as f32,
-                q_ref: robot::q_ref().map(|v| v as f32),
+                q_ref: model.q_ref_rad().map(|v| v as f32),
                 q_lower: lo.map(|v| v as f32),
                 q_upper: hi.map(|v| v as f32),
             },
@@ -92,6 +96,15 @@ impl RuntimeSpec {
                 },
                 evaluated_ms: 0.5 * (lat[0] + lat[1]),
             },
+            robot_profile: stored_profile(&model.profile),
+        }
+    }
+
+    /// The robot profile the policy was trained with.
+    pub fn profile(&self) -> Result<RobotProfile, crate::Error> {
+        match &self.robot_profile {
+            None => Ok(RobotProfile::bundled()),
+            Some(text) => RobotProfile::parse(text, "the policy's robot profile"),
         }
     }
 
@@ -110,6 +123,23 @@ impl RuntimeSpec {
     /// Why this policy cannot run on `model` (another robot's joint limits or joint
     /// count), if it cannot.
     pub fn mismatch(&self, model: &RobotModel) -> Option<String> {
+        let theirs = stored_profile(&model.profile);
+        // Compared as profiles, not as text: a change in how TOML prints a number must not
+        // make a policy refuse its own robot.
+        if self.profile().ok().as_ref() != Some(&*model.profile) {
+            let name = |p: &Option<String>| match p {
+                None => format!("'{}' (bundled)", RobotProfile::bundled().name),
+                Some(t) => RobotProfile::parse(t, "profile")
+                    .map_or_else(|_| "(unreadable)".into(), |p| format!("'{}'", p.name)),
+            };
+            return Some(format!(
+                "trained with robot profile {}, but the robot given is profile {} ({}): pass \
+                 the policy's robot with --robot",
+                name(&self.robot_profile),
+                name(&theirs),
+                model.source
+            ));
+        }
         let (lo, hi) = model.joint_limits();
         let (lo, hi) = (lo.map(|v| v as f32), hi.map(|v| v as f32));
         (lo != self.joints.q_lower || hi != self.joints.q_upper).then(|| {
@@ -125,4 +155,10 @@ impl RuntimeSpec {
             )
         })
     }
+}
+
+/// What a spec stores of `profile`: nothing for the bundled one (so policies trained on
+/// it keep their bytes), its TOML otherwise.
+fn stored_profile(profile: &RobotProfile) -> Option<String> {
+    (*profile != RobotProfile::bundled()).then(|| profile.to_toml())
 }

@@ -43,6 +43,10 @@ pub struct TrainState {
     pub rng_stream: u64,
     pub rng_word_pos: u128,
     pub normalizer_count: f64,
+    /// The schedule's axis value at which its gated clock started (`schedule.start_share`);
+    /// absent while it has not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule_started: Option<f64>,
 }
 
 /// Everything a checkpoint holds.

@@ -129,6 +129,7 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
         rng_stream: rng.get_stream(),
         rng_word_pos: rng.get_word_pos(),
         normalizer_count: 0.0,
+        schedule_started: None,
     };
     (cfg, ac, adam, state)
 }
@@ -184,7 +185,16 @@ pub fn train_with(
         mut state,
         resume_from,
         init_note,
+        trained_on,
     } = begin(start, opts.seed)?;
+    if let Some((path, spec)) = &trained_on
+        && let Some(why) = spec.mismatch(model)
+    {
+        return Err(Error::invalid(
+            "checkpoint",
+            format!("{}: {why}", path.display()),
+        ));
+    }
     let resumed = resume_from.is_some();
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
@@ -279,14 +289,30 @@ pub fn train_with(
         state.iteration = it;
         state.env_steps += steps as u64;
         state.wall_s += collect_s + update_s;
-        // k_c for the next iteration: the schedule's, or the paper's rule.
-        match &cfg.schedule.k_c {
-            Some(c) => curriculum.k_c = c.at(cfg.schedule.progress(it, state.env_steps)),
-            None => {
-                let k = crate::reward::FORWARD_VELOCITY;
-                let share = term_sums[k] / steps.max(1) as f64 / now.reward.weights.0[k];
-                curriculum.advance_gated(share, cfg.curriculum.k_c0);
+        // Term 1's reward per step as a share of its weight: the gates' measure.
+        let k1 = crate::reward::FORWARD_VELOCITY;
+        let share = term_sums[k1] / steps.max(1) as f64 / now.reward.weights.0[k1];
+        let sched = &cfg.schedule;
+        if sched.start_share > 0.0 && state.schedule_started.is_none() && share >= sched.start_share
+        {
+            let at = sched.progress(it, state.env_steps);
+            state.schedule_started = Some(at);
+            let msg = format!(
+                "rhyloc: the schedule starts after iteration {it} ({} env steps): forward-velocity \
+                 reward at {share:.2} of its weight (start_share {})",
+                state.env_steps, sched.start_share
+            );
+            match &bar {
+                Some(b) => b.println(msg),
+                None => eprintln!("{msg}"),
             }
+        }
+        // k_c for the next iteration: the schedule's, or the paper's rule.
+        match &sched.k_c {
+            Some(c) => {
+                curriculum.k_c = c.at(sched.clock(it, state.env_steps, state.schedule_started))
+            }
+            None => curriculum.advance_gated(share, cfg.curriculum.k_c0),
         }
         venv.k_c = curriculum.k_c as f32;
         state.k_c = curriculum.k_c;
@@ -369,7 +395,9 @@ fn scheduled(cfg: &Config, state: &TrainState, venv: &mut VecEnv, adam: &mut Ada
     if cfg.schedule.is_empty() {
         return cfg.clone();
     }
-    let now = cfg.at(cfg.schedule.progress(state.iteration, state.env_steps));
+    let now = cfg.at(cfg
+        .schedule
+        .clock(state.iteration, state.env_steps, state.schedule_started));
     venv.set_reward_weights(&now.reward.weights);
     venv.set_task(&now.env);
     if cfg.schedule.learning_rate.is_some() {
@@ -435,6 +463,9 @@ struct Begun {
     state: TrainState,
     resume_from: Option<PathBuf>,
     init_note: Option<String>,
+    /// A resumed or initialised run's checkpoint (its path and runtime contract), whose
+    /// robot the run's must be.
+    trained_on: Option<(PathBuf, RuntimeSpec)>,
 }
 
 fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
@@ -448,6 +479,7 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
                 state,
                 resume_from: None,
                 init_note: None,
+                trained_on: None,
             }
         }
         Start::Init { config, from } => {
@@ -469,6 +501,7 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
                 state,
                 resume_from: None,
                 init_note,
+                trained_on: Some((from, ck.spec)),
             }
         }
         Start::Resume(path) => {
@@ -478,8 +511,9 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
                 ac: ck.ac,
                 adam: ck.adam,
                 state: ck.state,
-                resume_from: Some(path),
+                resume_from: Some(path.clone()),
                 init_note: None,
+                trained_on: Some((path, ck.spec)),
             }
         }
     })

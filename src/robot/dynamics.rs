@@ -166,6 +166,7 @@ mod tests {
                 inertia: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]],
             }),
             legs: [leg.clone(), leg.clone(), leg.clone(), leg],
+            profile: std::sync::Arc::new(crate::robot::RobotProfile::bundled()),
         }
     }
 

@@ -59,3 +59,16 @@ impl Kinematics {
         v
     }
 }
+
+/// Height of the trunk origin over flat ground (m) when the robot stands level in joint
+/// pose `q` (rad) on its lowest foot: −min over feet of (foot centre z − foot radius).
+pub fn standing_height_m(model: &RobotModel, q: &[f64; crate::robot::NUM_JOINTS]) -> f64 {
+    let k = Kinematics::new(model);
+    (0..NUM_LEGS)
+        .map(|l| {
+            let leg_q = std::array::from_fn(|i| q[l * JOINTS_PER_LEG + i]);
+            let p = k.foot_pos_body(l, leg_q);
+            -(p.z - model.legs[l].foot.radius_m)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}

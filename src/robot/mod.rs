@@ -4,7 +4,14 @@
 
 pub mod dynamics;
 pub mod kinematics;
+pub mod mesh;
+pub mod profile;
 pub mod urdf;
+
+use std::path::Path;
+use std::sync::Arc;
+
+pub use profile::RobotProfile;
 
 /// Where the bundled Mini Cheetah URDF comes from in the source tree (named in messages).
 pub const BUNDLED_URDF_NAME: &str = "assets/mini_cheetah.urdf";
@@ -14,6 +21,36 @@ pub const BUNDLED_URDF: &str = include_str!("../../assets/mini_cheetah.urdf");
 /// The bundled robot.
 pub fn bundled() -> Result<RobotModel, crate::Error> {
     urdf::parse(BUNDLED_URDF, &format!("{BUNDLED_URDF_NAME} (bundled)"))
+}
+
+/// The robot of a command line: the profile `--robot` names (or the bundled Mini Cheetah
+/// profile) with its URDF, or the URDF `--urdf` names instead of the profile's. The
+/// profile is checked against the URDF (joint names, the pose within the limits, and the
+/// standing height when the URDF is the profile's own) and carried on the model.
+pub fn load(
+    profile_path: Option<&Path>,
+    urdf_path: Option<&Path>,
+) -> Result<RobotModel, crate::Error> {
+    let (profile, profile_file) = match profile_path {
+        Some(p) => (RobotProfile::load(p)?, p.display().to_string()),
+        None => (
+            RobotProfile::bundled(),
+            profile::BUNDLED_PROFILE_NAME.to_string(),
+        ),
+    };
+    let urdf = match (urdf_path, profile_path) {
+        (Some(u), _) => Some(u.to_path_buf()),
+        (None, Some(p)) => Some(profile.urdf_path(p)),
+        (None, None) => None,
+    };
+    let mut model = match &urdf {
+        Some(u) => urdf::load_with(u, &urdf::Options::of(&profile, u))?,
+        None => bundled()?,
+    };
+    // The profile's standing height is a claim about its own URDF, not about another.
+    profile.check_model(&model, &profile_file, urdf_path.is_none())?;
+    model.profile = Arc::new(profile);
+    Ok(model)
 }
 
 /// Number of legs.
@@ -65,18 +102,20 @@ pub struct Inertial {
     pub inertia: [[f64; 3]; 3],
 }
 
-/// A collision primitive. Capsules and cylinders are along the shape frame's z axis
-/// (the URDF convention); `length_m` is the distance between the end-cap centres.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A collision shape. Capsules and cylinders are along the shape frame's z axis
+/// (the URDF convention); `length_m` is the distance between the end-cap centres. A mesh
+/// collides as its convex hull.
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     Box { half_extents_m: [f64; 3] },
     Sphere { radius_m: f64 },
     Capsule { radius_m: f64, length_m: f64 },
     Cylinder { radius_m: f64, length_m: f64 },
+    ConvexHull { hull: Arc<mesh::Hull> },
 }
 
 /// A collision shape placed in a link frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Collider {
     pub shape: Shape,
     pub origin: Origin,
@@ -134,6 +173,9 @@ pub struct RobotModel {
     pub source: String,
     pub trunk: Body,
     pub legs: [Leg; NUM_LEGS],
+    /// What the URDF does not say (pose, gains, limits): the bundled Mini Cheetah profile
+    /// unless [`load`] was given one.
+    pub profile: Arc<RobotProfile>,
 }
 
 impl RobotModel {
@@ -146,6 +188,11 @@ impl RobotModel {
                 .flat_map(|l| l.bodies.iter())
                 .map(|b| b.inertial.mass_kg)
                 .sum::<f64>()
+    }
+
+    /// The standing pose of the 12 joints (rad), from the profile.
+    pub fn q_ref_rad(&self) -> [f64; NUM_JOINTS] {
+        self.profile.q_ref_rad()
     }
 
     /// Joint `j` (0..12) in [`LEG_NAMES`] × [`JOINT_ROLES`] order.

@@ -8,28 +8,68 @@
 //! - below each ab/ad joint the chain must continue with exactly one revolute joint twice
 //!   (hip, knee); the sphere on the last body (or a fixed child of it) is the foot.
 
-use std::collections::HashMap;
-use std::path::Path;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-use super::{Body, Collider, Foot, Inertial, Joint, Leg, NUM_LEGS, Origin, RobotModel, Shape};
+use super::profile::{FeetSpec, LimitSpec, RobotProfile};
+use super::{
+    Body, Collider, Foot, Inertial, Joint, Leg, NUM_LEGS, Origin, RobotModel, Shape, mesh,
+};
 use crate::error::Error;
+
+/// What a robot profile adds to a URDF when it is loaded.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// The URDF's folder, where its mesh files are looked up; without it a mesh is refused.
+    pub dir: Option<PathBuf>,
+    /// Limits by joint name: required for continuous leg joints, and narrowing revolute ones.
+    pub joint_limits: BTreeMap<String, LimitSpec>,
+    pub feet: FeetSpec,
+}
+
+impl Options {
+    /// The options a profile gives for a URDF at `urdf_path`.
+    pub fn of(profile: &RobotProfile, urdf_path: &Path) -> Self {
+        Options {
+            dir: Some(urdf_path.parent().unwrap_or(Path::new(".")).to_path_buf()),
+            joint_limits: profile.joints.clone(),
+            feet: profile.feet.clone(),
+        }
+    }
+}
 
 /// Reads and checks a URDF file.
 pub fn load(path: &Path) -> Result<RobotModel, Error> {
-    let file = path.display().to_string();
-    let text = crate::files::read_text(path, "cannot read URDF")?;
-    parse(&text, &file)
+    let opts = Options {
+        dir: Some(path.parent().unwrap_or(Path::new(".")).to_path_buf()),
+        ..Options::default()
+    };
+    load_with(path, &opts)
 }
 
-/// Parses URDF text; `file` names the source in error messages.
+/// Reads and checks a URDF file with a profile's additions.
+pub fn load_with(path: &Path, opts: &Options) -> Result<RobotModel, Error> {
+    let file = path.display().to_string();
+    let text = crate::files::read_text(path, "cannot read URDF")?;
+    parse_with(&text, &file, opts)
+}
+
+/// Parses URDF text; `file` names the source in error messages. Meshes are refused
+/// (there is no folder to find them in).
 pub fn parse(text: &str, file: &str) -> Result<RobotModel, Error> {
+    parse_with(text, file, &Options::default())
+}
+
+/// Parses URDF text with a profile's additions.
+pub fn parse_with(text: &str, file: &str, opts: &Options) -> Result<RobotModel, Error> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
         file: file.into(),
         msg: format!("not a valid URDF: {e}"),
     })?;
-    Builder::new(&robot, file).build()
+    Builder::new(&robot, file, opts).build()
 }
 
 fn iso(o: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -144,6 +184,7 @@ struct Builder<'a> {
     children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
     root: Option<&'a str>,
     robot_name: &'a str,
+    opts: &'a Options,
 }
 
 /// A body under construction: its merged links and where each sits in the body frame.
@@ -156,10 +197,12 @@ struct Merged<'a> {
     exits: Vec<(&'a urdf_rs::Joint, Isometry3<f64>)>,
     /// Names of the fixed joints merged into this body.
     fixed: Vec<&'a str>,
+    /// Every merged link's frame in the body frame.
+    link_poses: Vec<(&'a str, Isometry3<f64>)>,
 }
 
 impl<'a> Builder<'a> {
-    fn new(robot: &'a urdf_rs::Robot, file: &'a str) -> Self {
+    fn new(robot: &'a urdf_rs::Robot, file: &'a str, opts: &'a Options) -> Self {
         let links = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         for j in &robot.joints {
@@ -182,6 +225,7 @@ impl<'a> Builder<'a> {
                 None
             },
             robot_name: &robot.name,
+            opts,
         }
     }
 
@@ -230,13 +274,39 @@ impl<'a> Builder<'a> {
                 radius_m: pos(*radius, "cylinder radius")?,
                 length_m: pos(*length, "cylinder length")?,
             },
-            G::Mesh { filename, .. } => {
-                return Err(self.err(format!(
-                    "link '{link}' uses a mesh collision geometry ('{filename}'); rhyloc \
-                     supports box, sphere, capsule and cylinder collision primitives"
-                )));
-            }
+            G::Mesh { filename, scale } => Shape::ConvexHull {
+                hull: Arc::new(self.mesh_hull(filename, scale.as_ref(), link)?),
+            },
         })
+    }
+
+    /// The convex hull of the mesh `filename` (scaled), which `link` collides as.
+    fn mesh_hull(
+        &self,
+        filename: &str,
+        scale: Option<&urdf_rs::Vec3>,
+        link: &str,
+    ) -> Result<mesh::Hull, Error> {
+        let Some(dir) = &self.opts.dir else {
+            return Err(self.err(format!(
+                "link '{link}': mesh '{filename}' needs the URDF's folder: load the URDF from a file"
+            )));
+        };
+        let path = mesh::resolve(filename, dir);
+        let scale = scale.map_or([1.0; 3], |v| v.0);
+        if !scale.iter().all(|v| v.is_finite() && *v != 0.0) {
+            return Err(self.err(format!(
+                "link '{link}': mesh '{filename}' has scale {scale:?}; every factor must be finite and non-zero"
+            )));
+        }
+        mesh::read(&path, scale)
+            .and_then(|t| mesh::hull(&t))
+            .map_err(|why| {
+                self.err(format!(
+                    "link '{link}': collision mesh '{filename}' ({}): {why}",
+                    path.display()
+                ))
+            })
     }
 
     /// Collects `start` and every link hanging below it on fixed joints into one body.
@@ -247,10 +317,12 @@ impl<'a> Builder<'a> {
             colliders: Vec::new(),
             exits: Vec::new(),
             fixed: Vec::new(),
+            link_poses: Vec::new(),
         };
         let mut stack: Vec<(&'a str, Isometry3<f64>)> = vec![(start, Isometry3::identity())];
         while let Some((name, pose)) = stack.pop() {
             let link = self.links[name];
+            m.link_poses.push((name, pose));
             self.check_inertial(link)?;
             m.mass.add(&link.inertial, &pose);
             for c in &link.collision {
@@ -311,23 +383,35 @@ impl<'a> Builder<'a> {
         Ok(Body {
             link: m.link.to_string(),
             inertial,
-            colliders: m.colliders.iter().map(|(c, _)| *c).collect(),
+            colliders: m.colliders.iter().map(|(c, _)| c.clone()).collect(),
         })
     }
 
     fn revolute(&self, j: &urdf_rs::Joint, parent_pose: &Isometry3<f64>) -> Result<Joint, Error> {
-        if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
-            return Err(self.err(format!(
-                "joint '{}' is {:?}; leg joints must be revolute",
-                j.name, j.joint_type
-            )));
+        let given = self.opts.joint_limits.get(&j.name);
+        match (&j.joint_type, given) {
+            (urdf_rs::JointType::Revolute, _) | (urdf_rs::JointType::Continuous, Some(_)) => {}
+            (urdf_rs::JointType::Continuous, None) => {
+                return Err(self.err(format!(
+                    "joint '{}' is continuous: give its limits in the robot profile \
+                     ([joints.{}] lower_rad, upper_rad)",
+                    j.name, j.name
+                )));
+            }
+            (t, _) => {
+                return Err(self.err(format!(
+                    "joint '{}' is {t:?}; leg joints must be revolute (or continuous with limits \
+                     from the robot profile)",
+                    j.name
+                )));
+            }
         }
         let a = Vector3::from(j.axis.xyz.0);
         let n = a.norm();
         if !(n.is_finite() && n > 1e-9) {
             return Err(self.err(format!("joint '{}' has a zero rotation axis", j.name)));
         }
-        let (lo, hi) = (j.limit.lower, j.limit.upper);
+        let (lo, hi) = self.limits_of(j, given)?;
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
             return Err(self.err(format!(
                 "joint '{}': limits must satisfy lower < upper, got [{lo}, {hi}]",
@@ -343,6 +427,113 @@ impl<'a> Builder<'a> {
             effort_nm: j.limit.effort,
             velocity_rad_s: j.limit.velocity,
         })
+    }
+
+    /// The foot of the leg whose last body is `m`: with `feet.links`, the named link's
+    /// sphere (or a `feet.radius_m` sphere added at its origin); otherwise the sphere
+    /// farthest from the shank's origin.
+    fn foot(&self, m: &mut Merged<'a>, abad: &urdf_rs::Joint, shank: &str) -> Result<Foot, Error> {
+        let opts: &'a Options = self.opts;
+        let feet = &opts.feet;
+        let named = match &feet.links {
+            None => None,
+            Some(links) => {
+                let on_leg: Vec<&str> = links
+                    .iter()
+                    .map(String::as_str)
+                    .filter(|l| m.link_poses.iter().any(|(n, _)| n == l))
+                    .collect();
+                match on_leg.as_slice() {
+                    [one] => Some(*one),
+                    _ => {
+                        return Err(self.err(format!(
+                            "leg starting at joint '{}': expected one of the robot profile's \
+                             feet.links {links:?} on link '{shank}' or its fixed children, found {on_leg:?}",
+                            abad.name
+                        )));
+                    }
+                }
+            }
+        };
+        if let (Some(link), Some(radius_m)) = (named, feet.radius_m) {
+            if link == m.link {
+                return Err(self.err(format!(
+                    "leg starting at joint '{}': feet.links names the shank '{link}' itself, whose \
+                     origin is the knee; with feet.radius_m name a foot link fixed to the shank",
+                    abad.name
+                )));
+            }
+            let pose = m
+                .link_poses
+                .iter()
+                .find(|(n, _)| *n == link)
+                .expect("found above")
+                .1;
+            let center = [pose.translation.x, pose.translation.y, pose.translation.z];
+            // The profile's sphere replaces any the foot link carries at its origin, so the
+            // leg has one foot.
+            m.colliders.retain(|(c, l)| {
+                !(*l == link && matches!(c.shape, Shape::Sphere { .. }) && c.origin.xyz_m == center)
+            });
+            m.colliders.push((
+                Collider {
+                    shape: Shape::Sphere { radius_m },
+                    origin: Origin {
+                        xyz_m: center,
+                        rpy_rad: [0.0; 3],
+                    },
+                },
+                link,
+            ));
+            return Ok(Foot {
+                link: link.to_string(),
+                center_in_shank_m: center,
+                radius_m,
+            });
+        }
+        m.colliders
+            .iter()
+            .filter(|(_, l)| named.is_none_or(|n| n == *l))
+            .filter_map(|(c, link)| match c.shape {
+                Shape::Sphere { radius_m } => Some((c, *link, radius_m)),
+                _ => None,
+            })
+            .max_by(|a, b| norm(a.0.origin.xyz_m).total_cmp(&norm(b.0.origin.xyz_m)))
+            .map(|(c, link, radius_m)| Foot {
+                link: link.to_string(),
+                center_in_shank_m: c.origin.xyz_m,
+                radius_m,
+            })
+            .ok_or_else(|| {
+                self.err(format!(
+                    "leg starting at joint '{}': no sphere collision (the foot) on {}; give the \
+                     robot profile's feet.links and feet.radius_m for feet that are meshes or bare links",
+                    abad.name,
+                    named.map_or(format!("link '{shank}' or its fixed children"), |n| format!("link '{n}'"))
+                ))
+            })
+    }
+
+    /// A leg joint's limits: the URDF's, or the profile's for a continuous joint, or the
+    /// profile's narrowing a revolute joint's (never widening them).
+    fn limits_of(
+        &self,
+        j: &urdf_rs::Joint,
+        given: Option<&LimitSpec>,
+    ) -> Result<(f64, f64), Error> {
+        let urdf = (j.limit.lower, j.limit.upper);
+        let Some(g) = given else { return Ok(urdf) };
+        if matches!(j.joint_type, urdf_rs::JointType::Continuous) {
+            return Ok((g.lower_rad, g.upper_rad));
+        }
+        if g.lower_rad < urdf.0 || g.upper_rad > urdf.1 {
+            return Err(self.err(format!(
+                "joint '{}': the robot profile's limits [{}, {}] widen the URDF's [{}, {}]; a \
+                 profile may only narrow a revolute joint's limits",
+                j.name, g.lower_rad, g.upper_rad, urdf.0, urdf.1
+            )));
+        }
+        Ok((g.lower_rad, g.upper_rad))
     }
 
     fn build(&self) -> Result<RobotModel, Error> {
@@ -387,6 +578,7 @@ impl<'a> Builder<'a> {
             source: self.file.to_string(),
             trunk: trunk_body,
             legs,
+            profile: Arc::new(RobotProfile::bundled()),
         })
     }
 
@@ -425,30 +617,8 @@ impl<'a> Builder<'a> {
                     )));
                 }
                 (true, 0) => {
-                    let foot = m
-                        .colliders
-                        .iter()
-                        .filter_map(|(c, link)| match c.shape {
-                            Shape::Sphere { radius_m } => Some((c, *link, radius_m)),
-                            _ => None,
-                        })
-                        .max_by(|a, b| {
-                            let da = norm(a.0.origin.xyz_m);
-                            let db = norm(b.0.origin.xyz_m);
-                            da.total_cmp(&db)
-                        })
-                        .map(|(c, link, radius_m)| Foot {
-                            link: link.to_string(),
-                            center_in_shank_m: c.origin.xyz_m,
-                            radius_m,
-                        })
-                        .ok_or_else(|| {
-                            self.err(format!(
-                                "leg starting at joint '{}': no sphere collision (the foot) on link \
-                                 '{}' or its fixed children",
-                                abad.name, child.name
-                            ))
-                        })?;
+                    let mut m = m;
+                    let foot = self.foot(&mut m, abad, &child.name)?;
                     bodies.push(self.body(&m)?);
                     let joints: [Joint; 3] = joints.try_into().expect("3 joints");
                     let bodies: [Body; 3] = bodies.try_into().expect("3 bodies");

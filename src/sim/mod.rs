@@ -190,6 +190,13 @@ fn shape_of(s: &robot::Shape) -> SharedShape {
             // a capsule of the same length is the collision proxy we use.
             SharedShape::capsule_z((length_m / 2.0) as f32, radius_m as f32)
         }
+        robot::Shape::ConvexHull { ref hull } => {
+            let points: Vec<Vector> = hull.points_m.iter().map(|p| v3(*p)).collect();
+            // The hull's own faces: no second quickhull, and what collides is what the
+            // loader measured and the viewers draw.
+            SharedShape::convex_mesh(points, &hull.faces)
+                .expect("the loader's hull is convex with volume (robot::mesh::hull)")
+        }
     }
 }
 
@@ -354,7 +361,7 @@ impl Sim {
         sim.set_armature(
             &robot::dynamics::armature_per_joint(&cfg.armature_kgm2).map(|a| a as f32),
         );
-        let q = robot::q_ref().map(|v| v as f32);
+        let q = model.q_ref_rad().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q, 0.0);
         sim
     }

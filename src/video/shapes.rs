@@ -1,5 +1,6 @@
 //! The robot's collision shapes as triangle meshes for the rasteriser: boxes, spheres,
-//! cylinders and capsules (along their frame's z axis, as in the URDF), each placed in
+//! cylinders and capsules (along their frame's z axis, as in the URDF) and mesh hulls
+//! (their own faces), each placed in
 //! its body's frame, corners counter-clockwise seen from outside.
 
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -22,6 +23,11 @@ pub fn tessellate(shape: &Shape, origin: &Origin) -> Triangles {
         Shape::Sphere { radius_m } => capsule(radius_m, 0.0, true),
         Shape::Capsule { radius_m, length_m } => capsule(radius_m, length_m, true),
         Shape::Cylinder { radius_m, length_m } => capsule(radius_m, length_m, false),
+        Shape::ConvexHull { ref hull } => hull
+            .triangles()
+            .into_iter()
+            .map(|t| t.map(Point3::from))
+            .collect(),
     };
     transform(&place, local)
 }

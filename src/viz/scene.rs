@@ -136,6 +136,21 @@ fn body_entity(t_s: f64, body: &Body, foot: Option<&Foot>, color: Color) -> Scen
                         .push(sphere(offset_z(o, end * length_m), radius_m, color));
                 }
             }
+            Shape::ConvexHull { ref hull } => e.triangles.push(TriangleListPrimitive {
+                pose: pose(o),
+                points: hull
+                    .points_m
+                    .iter()
+                    .map(|p| Point3 {
+                        x: p[0],
+                        y: p[1],
+                        z: p[2],
+                    })
+                    .collect(),
+                color: Some(color),
+                colors: vec![],
+                indices: hull.faces.iter().flatten().copied().collect(),
+            }),
         }
     }
     e

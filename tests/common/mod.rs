@@ -51,6 +51,7 @@ pub fn checkpoint(cfg: Config, obs_dim: usize) -> Checkpoint {
             rng_stream: 3,
             rng_word_pos: 999,
             normalizer_count: ac.normalizer.count,
+            schedule_started: None,
         },
         ac,
         adam,

@@ -1,0 +1,435 @@
+//! Robot profiles: the bundled Mini Cheetah profile changes nothing, the A1-class profile
+//! loads its own pose and gains and stands, meshes collide as hulls of the mesh's volume,
+//! continuous joints take the profile's limits, and bad profiles end in one line.
+
+use std::path::{Path, PathBuf};
+
+#[path = "common/cli.rs"]
+mod run;
+use run::{fails, succeeds};
+
+use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::robot::{self, RobotProfile, Shape, mesh, urdf};
+use rhyloc::scenario::{self, Gait, Scenario};
+
+fn asset(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn a1() -> robot::RobotModel {
+    robot::load(Some(&asset("assets/robots/a1_class.toml")), None).expect("A1 profile loads")
+}
+
+/// A fresh folder under the target dir for files a test writes.
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_bundled_profile_file_gives_the_bundled_robot() {
+    let from_file = robot::load(Some(&asset("assets/robots/mini_cheetah.toml")), None).unwrap();
+    let bundled = robot::load(None, None).unwrap();
+    assert_eq!(from_file.legs, bundled.legs);
+    assert_eq!(from_file.trunk, bundled.trunk);
+    assert_eq!(*from_file.profile, RobotProfile::bundled());
+    assert_eq!(bundled.q_ref_rad(), robot::q_ref());
+    let mut cfg = SimConfig::default();
+    bundled
+        .profile
+        .apply_sim(&mut cfg, &bundled, "bundled")
+        .unwrap();
+    assert_eq!(cfg, SimConfig::default());
+}
+
+/// `rhyloc sim --json` of the bundled robot as it printed before robot profiles existed,
+/// for the stand, the scripted trot, a 50 N push on the balance loop and a 0.2 m drop,
+/// 2 s each: every figure must come out bit for bit (the JSON has the shortest decimal
+/// that reads back to the same f32).
+#[test]
+fn the_bundled_robot_simulates_bit_for_bit_as_before_profiles() {
+    let golden = [
+        (Gait::Stand, 0.0, 0.0, GOLDEN_STAND),
+        (Gait::Trot, 0.0, 0.0, GOLDEN_TROT),
+        (Gait::Balance, 50.0, 0.0, GOLDEN_PUSH),
+        (Gait::Stand, 0.0, 0.2, GOLDEN_DROP),
+    ];
+    let m = robot::load(None, None).unwrap();
+    for (gait, push, drop, want) in golden {
+        let sc = Scenario {
+            terrain: TerrainKind::Flat,
+            gait,
+            seconds: 2.0,
+            push_newtons: push,
+            drop_height_m: drop,
+            seed: 0,
+        };
+        let r = scenario::run(&m, &SimConfig::default(), &sc).unwrap();
+        let bits = |s: &str| s.parse::<f32>().unwrap().to_bits();
+        let got = [r.base_height_final_m, r.base_height_min_m, r.max_tilt_rad].map(f32::to_bits);
+        assert!(!r.fell, "{gait:?}");
+        assert_eq!(
+            got,
+            want.map(bits),
+            "{gait:?} push {push} drop {drop}: {r:?}"
+        );
+    }
+}
+
+// base_height_final_m, base_height_min_m, max_tilt_rad from `rhyloc sim --seconds 2 --json`.
+const GOLDEN_STAND: [&str; 3] = ["0.28506213", "0.28425035", "0.006108406"];
+const GOLDEN_TROT: [&str; 3] = ["0.27506945", "0.2670671", "0.14619401"];
+const GOLDEN_PUSH: [&str; 3] = ["0.2993367", "0.28816897", "0.24858283"];
+const GOLDEN_DROP: [&str; 3] = ["0.2851057", "0.25245318", "0.08110927"];
+
+#[test]
+fn the_a1_profile_sets_its_pose_gains_and_the_urdf_limits() {
+    let m = a1();
+    let q = m.q_ref_rad();
+    assert_eq!(&q[0..3], &[-0.1, 0.8, -1.5]);
+    assert_eq!(&q[9..12], &[0.1, 1.0, -1.5]);
+    let mut cfg = SimConfig::default();
+    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    assert_eq!((cfg.kp, cfg.kd), (20.0, 0.5));
+    // Not in the profile: the URDF's <limit effort="33.5" velocity="21">.
+    assert_eq!((cfg.torque_limit_nm, cfg.speed_limit_rad_s), (33.5, 21.0));
+    assert!(
+        (m.total_mass_kg() - 12.45).abs() < 0.01,
+        "{}",
+        m.total_mass_kg()
+    );
+}
+
+fn a1_scenario(terrain: TerrainKind, gait: Gait, push_newtons: f64) -> scenario::Report {
+    let m = a1();
+    let mut cfg = SimConfig::default();
+    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    let sc = Scenario {
+        terrain,
+        gait,
+        seconds: 10.0,
+        push_newtons,
+        drop_height_m: 0.0,
+        seed: 1,
+    };
+    scenario::run(&m, &cfg, &sc).unwrap()
+}
+
+#[test]
+fn the_a1_stands_ten_seconds_on_flat_and_hills() {
+    for terrain in [TerrainKind::Flat, TerrainKind::Hills] {
+        let r = a1_scenario(terrain, Gait::Stand, 0.0);
+        assert!(!r.fell, "{terrain:?}: {r:?}");
+        // FK puts the trunk origin 0.30 m up at the pose; the PD sags it under 12.45 kg.
+        assert!(
+            r.base_height_final_m > 0.24 && r.base_height_final_m < 0.33,
+            "{terrain:?}: {r:?}"
+        );
+        assert!(r.max_tilt_rad < 0.15, "{terrain:?}: {r:?}");
+    }
+}
+
+#[test]
+fn the_a1_takes_a_30_n_push_with_the_balance_loop() {
+    let r = a1_scenario(TerrainKind::Flat, Gait::Balance, 30.0);
+    assert!(!r.fell, "{r:?}");
+    assert!(r.max_tilt_rad < 0.5, "{r:?}");
+    assert!(r.base_height_final_m > 0.24, "{r:?}");
+}
+
+/// A closed prism of `n` sides around z (radius `r`, height `h`, base at z = 0),
+/// outward-wound triangles.
+fn prism(n: usize, r: f64, h: f64) -> Vec<[[f64; 3]; 3]> {
+    let p = |k: usize, z: f64| {
+        let a = std::f64::consts::TAU * k as f64 / n as f64;
+        [r * a.cos(), r * a.sin(), z]
+    };
+    let mut t = Vec::new();
+    for k in 0..n {
+        let k1 = (k + 1) % n;
+        t.push([p(k, 0.0), p(k1, 0.0), p(k1, h)]);
+        t.push([p(k, 0.0), p(k1, h), p(k, h)]);
+        t.push([[0.0, 0.0, 0.0], p(k1, 0.0), p(k, 0.0)]);
+        t.push([[0.0, 0.0, h], p(k, h), p(k1, h)]);
+    }
+    t
+}
+
+/// Binary STL as the format defines it: an 80-byte header, a u32 triangle count, then per
+/// triangle a normal and three corners (12 f32, little-endian) and a u16 attribute.
+fn write_binary_stl(path: &Path, tris: &[[[f64; 3]; 3]]) {
+    let mut b = vec![0u8; 80];
+    b.extend((tris.len() as u32).to_le_bytes());
+    for t in tris {
+        for v in [[0.0; 3], t[0], t[1], t[2]] {
+            for c in v {
+                b.extend((c as f32).to_le_bytes());
+            }
+        }
+        b.extend(0u16.to_le_bytes());
+    }
+    std::fs::write(path, b).unwrap();
+}
+
+/// Wavefront OBJ: `v x y z` lines, then `f i j k` faces with 1-based indices (quads for the
+/// sides, as modellers write them).
+fn write_obj(path: &Path, n: usize, r: f64, h: f64) {
+    let mut s = String::from("# prism\no prism\n");
+    for z in [0.0, h] {
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            s += &format!("v {} {} {z}\n", r * a.cos(), r * a.sin());
+        }
+    }
+    for k in 0..n {
+        let k1 = (k + 1) % n;
+        s += &format!("f {} {} {} {}\n", k + 1, k1 + 1, n + k1 + 1, n + k + 1);
+    }
+    let bottom: Vec<String> = (1..=n).rev().map(|i| i.to_string()).collect();
+    let top: Vec<String> = (n + 1..=2 * n).map(|i| i.to_string()).collect();
+    s += &format!("f {}\nf {}\n", bottom.join(" "), top.join(" "));
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn stl_and_obj_meshes_load_into_hulls_of_their_volume_and_bounds() {
+    let d = scratch("meshes");
+    let (n, r, h) = (48, 0.05, 0.12);
+    // The prism's volume: n triangles of area r²·sin(2π/n)/2, times h.
+    let want_vol = 0.5 * n as f64 * r * r * (std::f64::consts::TAU / n as f64).sin() * h;
+    write_binary_stl(&d.join("p.stl"), &prism(n, r, h));
+    write_obj(&d.join("p.obj"), n, r, h);
+    for (file, scale) in [
+        ("p.stl", [1.0; 3]),
+        ("p.obj", [1.0; 3]),
+        ("p.stl", [2.0, 1.0, 0.5]),
+    ] {
+        let tris = mesh::read(&d.join(file), scale).unwrap();
+        let hull = mesh::hull(&tris).unwrap();
+        let hv = mesh::volume_m3(&hull.triangles());
+        let mv = mesh::volume_m3(&tris);
+        let want = want_vol * scale.iter().product::<f64>();
+        assert!(
+            (mv / want - 1.0).abs() < 1e-4,
+            "{file} mesh {mv} want {want}"
+        );
+        assert!((hv / mv - 1.0).abs() < 0.01, "{file}: hull {hv} mesh {mv}");
+        let (hl, hh) = mesh::bounds_m(&hull.triangles());
+        let (ml, mh) = mesh::bounds_m(&tris);
+        for k in 0..3 {
+            let side = mh[k] - ml[k];
+            assert!((hl[k] - ml[k]).abs() < 0.01 * side, "{file} {k}");
+            assert!((hh[k] - mh[k]).abs() < 0.01 * side, "{file} {k}");
+        }
+    }
+}
+
+/// The bundled URDF with the trunk's box replaced by an STL mesh of the same box.
+fn urdf_with_mesh_trunk(dir: &Path, mesh_file: &str) -> PathBuf {
+    let text = robot::BUNDLED_URDF.replacen(
+        r#"<geometry><box size="0.40 0.12 0.10"/></geometry></collision>"#,
+        &format!(r#"<geometry><mesh filename="{mesh_file}"/></geometry></collision>"#),
+        1,
+    );
+    assert_ne!(
+        text,
+        robot::BUNDLED_URDF,
+        "the trunk box is in the bundled URDF"
+    );
+    let p = dir.join("mc_mesh.urdf");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn box_tris(h: [f64; 3]) -> Vec<[[f64; 3]; 3]> {
+    let c = |i: usize| {
+        [
+            if i & 1 == 0 { -h[0] } else { h[0] },
+            if i & 2 == 0 { -h[1] } else { h[1] },
+            if i & 4 == 0 { -h[2] } else { h[2] },
+        ]
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+        .collect()
+}
+
+#[test]
+fn a_mesh_trunk_collides_as_its_hull_and_the_robot_stands() {
+    let d = scratch("mesh_trunk");
+    std::fs::create_dir_all(d.join("meshes")).unwrap();
+    write_binary_stl(&d.join("meshes/trunk.stl"), &box_tris([0.2, 0.06, 0.05]));
+    let u = urdf_with_mesh_trunk(&d, "meshes/trunk.stl");
+    let m = urdf::load(&u).unwrap();
+    let hull = m
+        .trunk
+        .colliders
+        .iter()
+        .find_map(|c| match &c.shape {
+            Shape::ConvexHull { hull } => Some(hull.clone()),
+            _ => None,
+        })
+        .expect("the trunk's collider is a hull");
+    assert_eq!(hull.points_m.len(), 8);
+    let sc = Scenario {
+        terrain: TerrainKind::Flat,
+        gait: Gait::Stand,
+        seconds: 2.0,
+        push_newtons: 0.0,
+        drop_height_m: 0.0,
+        seed: 0,
+    };
+    let r = scenario::run(&m, &SimConfig::default(), &sc).unwrap();
+    assert!(!r.fell && r.base_height_final_m > 0.25, "{r:?}");
+}
+
+#[test]
+fn mesh_faults_name_the_link_and_the_file() {
+    let d = scratch("mesh_faults");
+    let missing = urdf_with_mesh_trunk(&d, "meshes/none.stl");
+    let e = urdf::load(&missing).unwrap_err().to_string();
+    assert!(
+        e.contains("link 'trunk'") && e.contains("meshes/none.stl") && e.contains("cannot read"),
+        "{e}"
+    );
+    write_binary_stl(
+        &d.join("flat.stl"),
+        &[[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]],
+    );
+    let flat = urdf_with_mesh_trunk(&d, "flat.stl");
+    let e = urdf::load(&flat).unwrap_err().to_string();
+    assert!(e.contains("link 'trunk'") && e.contains("flat.stl"), "{e}");
+    std::fs::write(d.join("t.dae"), "<COLLADA/>").unwrap();
+    let dae = urdf_with_mesh_trunk(&d, "t.dae");
+    let e = urdf::load(&dae).unwrap_err().to_string();
+    assert!(e.contains("COLLADA") && e.contains("STL or OBJ"), "{e}");
+}
+
+#[test]
+fn a_continuous_joint_takes_the_profiles_limits() {
+    let d = scratch("continuous");
+    let text = robot::BUNDLED_URDF.replacen(
+        r#"<joint name="FR_knee_joint" type="revolute">"#,
+        r#"<joint name="FR_knee_joint" type="continuous">"#,
+        1,
+    );
+    assert_ne!(text, robot::BUNDLED_URDF);
+    std::fs::write(d.join("mc.urdf"), &text).unwrap();
+    let e = urdf::load(&d.join("mc.urdf")).unwrap_err().to_string();
+    assert!(
+        e.contains("FR_knee_joint") && e.contains("[joints.FR_knee_joint]"),
+        "{e}"
+    );
+    let profile = robot::profile::BUNDLED_PROFILE
+        .replace("urdf = \"../mini_cheetah.urdf\"", "urdf = \"mc.urdf\"")
+        + "\n[joints.FR_knee_joint]\nlower_rad = 0.4\nupper_rad = 2.4\n";
+    std::fs::write(d.join("mc.toml"), profile).unwrap();
+    let m = robot::load(Some(&d.join("mc.toml")), None).unwrap();
+    let knee = &m.legs[0].joints[2];
+    assert_eq!((knee.lower_rad, knee.upper_rad), (0.4, 2.4));
+}
+
+#[test]
+fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
+    let d = scratch("bad_profiles");
+    let base = std::fs::read_to_string(asset("assets/robots/a1_class.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"../a1_class.urdf\"",
+            &format!("urdf = {:?}", asset("assets/a1_class.urdf")),
+        );
+    let cases = [
+        // The knee at +1.5 rad: outside the A1's [-2.70, -0.92].
+        (
+            base.replace("FR = [-0.1, 0.8, -1.5]", "FR = [-0.1, 0.8, 1.5]"),
+            "FR_calf_joint",
+        ),
+        (
+            base.clone() + "\n[joints.FR_elbow]\nlower_rad = 0\nupper_rad = 1\n",
+            "joints.FR_elbow: no such leg joint",
+        ),
+        (
+            base.replace("kp = 20.0", "kp = 20.0\nki = 1.0"),
+            "unknown field",
+        ),
+        (
+            base.replace("base_height_m = 0.30", "base_height_m = 0.5"),
+            "base_height_m",
+        ),
+        (
+            base.replace(
+                &format!("urdf = {:?}", asset("assets/a1_class.urdf")),
+                "urdf = \"no/such.urdf\"",
+            ),
+            "no/such.urdf",
+        ),
+    ];
+    for (k, (text, want)) in cases.iter().enumerate() {
+        let p = d.join(format!("bad{k}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let e = fails(&["sim", "--robot", p.to_str().unwrap(), "--seconds", "0.1"]);
+        // The message names the profile, or for a missing URDF the URDF it names.
+        let names_file = e.contains(p.to_str().unwrap()) || e.contains("no/such.urdf");
+        assert!(e.contains(want) && names_file, "case {k}: {e}");
+    }
+}
+
+#[test]
+fn a_policy_remembers_its_robot_and_refuses_another() {
+    let d = scratch("a1_policy");
+    let out = d.join("run");
+    succeeds(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--robot",
+        "assets/robots/a1_class.toml",
+        "--iterations",
+        "1",
+        "--eval-every",
+        "0",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let policy = rhyloc::policy::Policy::load(&out.join("last.safetensors")).unwrap();
+    assert_eq!(policy.spec.profile().unwrap(), *a1().profile);
+    assert_eq!(policy.spec.joints.q_ref[0], -0.1);
+    assert_eq!(policy.spec.actuator.kp, 20.0);
+    let meta = rhyloc::export::onnx::metadata(&policy);
+    let stored = &meta
+        .iter()
+        .find(|(k, _)| k == "rhyloc.robot_profile")
+        .expect("the ONNX metadata carries the profile")
+        .1;
+    assert_eq!(RobotProfile::parse(stored, "onnx").unwrap(), *a1().profile);
+    let ck = out.join("last.safetensors");
+    let e = fails(&[
+        "deploy",
+        "--sim",
+        "--policy",
+        ck.to_str().unwrap(),
+        "--duration",
+        "1",
+    ]);
+    assert!(e.contains("a1_class") && e.contains("--robot"), "{e}");
+    let e = fails(&[
+        "train",
+        "--resume",
+        ck.to_str().unwrap(),
+        "--iterations",
+        "2",
+    ]);
+    assert!(e.contains("a1_class"), "{e}");
+}
