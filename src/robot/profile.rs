@@ -160,9 +160,15 @@ impl Default for GaitSpec {
 
 impl RobotProfile {
     /// The bundled Mini Cheetah profile.
+    /// Parsed once: every URDF load, runtime contract and robot check asks for it.
     pub fn bundled() -> RobotProfile {
-        Self::parse(BUNDLED_PROFILE, BUNDLED_PROFILE_NAME)
-            .expect("the bundled profile is valid (tested)")
+        static BUNDLED: std::sync::OnceLock<RobotProfile> = std::sync::OnceLock::new();
+        BUNDLED
+            .get_or_init(|| {
+                Self::parse(BUNDLED_PROFILE, BUNDLED_PROFILE_NAME)
+                    .expect("the bundled profile is valid (tested)")
+            })
+            .clone()
     }
 
     /// Parses and range-checks profile text; `file` names it in messages.
