@@ -606,9 +606,16 @@ impl Config {
     /// Reads, parses and checks a TOML file. Unknown keys, bad types and out-of-range
     /// values are refused with the file, the line or key, and the allowed range.
     pub fn load(path: &std::path::Path) -> Result<Config, Error> {
+        Ok(Config::load_with_text(path)?.0)
+    }
+
+    /// [`Config::load`], also returning the file's text (read once) for checks that need
+    /// the keys as written, such as a robot profile's conflict check.
+    pub fn load_with_text(path: &std::path::Path) -> Result<(Config, String), Error> {
         let file = path.display().to_string();
         let text = crate::files::read_text(path, "cannot read config")?;
-        Config::parse(&text, &file)
+        let cfg = Config::parse(&text, &file)?;
+        Ok((cfg, text))
     }
 
     /// Parses and checks TOML text; `file` names it in messages.

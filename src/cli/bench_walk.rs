@@ -40,11 +40,10 @@ pub fn run(args: Args) -> Result<(), Error> {
     check_range("--minutes", minutes, 0.001, 600.0, " min")?;
     let model = load_robot(&robot)?;
     let (mut cfg, text, file) = match &config {
-        Some(path) => (
-            Config::load(path)?,
-            rhyloc::files::read_text(path, "cannot read config")?,
-            path.display().to_string(),
-        ),
+        Some(path) => {
+            let (cfg, text) = Config::load_with_text(path)?;
+            (cfg, text, path.display().to_string())
+        }
         None => (
             rhyloc::bundled::walk_config()?,
             rhyloc::bundled::WALK_CONFIG.to_string(),
