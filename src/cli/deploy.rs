@@ -147,6 +147,21 @@ pub fn run(args: Args) -> Result<(), Error> {
     };
     let model = load_robot(&robot)?;
     let mut opts = opts;
+    if !teleop {
+        let policy = match &opts.policy {
+            Some(p) => rhyloc::policy::Policy::load(p)?,
+            None => rhyloc::bundled::policy()?,
+        };
+        let commands: Vec<(f64, [f32; 3])> = opts
+            .run
+            .schedule
+            .iter()
+            .map(|c| (c.t_s, c.command))
+            .collect();
+        if let Some(w) = policy.command_range_warning(&commands) {
+            eprintln!("rhyloc: {w}");
+        }
+    }
     let keys = if teleop {
         let policy = match &opts.policy {
             Some(p) => rhyloc::policy::Policy::load(p)?,

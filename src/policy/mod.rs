@@ -46,6 +46,13 @@ pub struct Policy {
     pub env_steps: u64,
 }
 
+/// `v` with at most three decimals, trailing zeros dropped (for messages).
+fn short(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
 /// Buffers reused by [`Policy::act`].
 #[derive(Default)]
 pub struct ActScratch {
@@ -125,6 +132,49 @@ impl Policy {
     /// Writes atomically (a temporary file, then a rename).
     pub fn save(&self, path: &Path) -> Result<(), Error> {
         crate::files::write_atomic(path, &self.to_bytes()?)
+    }
+
+    /// The command ranges it was trained on at the end of its training — v̂x and v̂y
+    /// (m/s), ω̂z (rad/s), each [low, high]: the config's, with a task schedule's values
+    /// at the policy's iterations or env steps where the schedule sets them.
+    pub fn trained_commands(&self) -> [[f64; 2]; 3] {
+        let at = self
+            .config
+            .schedule
+            .progress(self.iteration, self.env_steps);
+        let c = self.config.at(at).env.command;
+        [c.vx, c.vy, c.wz]
+    }
+
+    /// One line (`None` if every command is inside): which of `commands` (time s, command)
+    /// leave [`Policy::trained_commands`], and those ranges.
+    pub fn command_range_warning(&self, commands: &[(f64, [f32; 3])]) -> Option<String> {
+        const AXES: [(&str, &str); 3] = [("vx", "m/s"), ("vy", "m/s"), ("wz", "rad/s")];
+        let ranges = self.trained_commands();
+        let mut outside = Vec::new();
+        for (t_s, cmd) in commands {
+            for (k, (axis, unit)) in AXES.iter().enumerate() {
+                let v = cmd[k] as f64;
+                let [lo, hi] = ranges[k];
+                // f32 commands against f64 ranges: a hair of rounding is not outside.
+                if v < lo - 1e-6 || v > hi + 1e-6 {
+                    outside.push(format!("{axis} {} {unit} at {} s", short(v), short(*t_s)));
+                }
+            }
+        }
+        if outside.is_empty() {
+            return None;
+        }
+        let trained: Vec<String> = AXES
+            .iter()
+            .zip(ranges)
+            .map(|((axis, unit), [lo, hi])| format!("{axis} {} to {} {unit}", short(lo), short(hi)))
+            .collect();
+        Some(format!(
+            "warning: the policy was trained on {}; running the command outside it ({})",
+            trained.join(", "),
+            outside.join(", ")
+        ))
     }
 
     /// Reads a policy file, or the policy inside a checkpoint.
