@@ -53,7 +53,7 @@ pub struct BarRow {
     pub e_wz: f64,
     pub flat_falls: usize,
     pub trot_score: f64,
-    /// The gait verdict's name (`success`, `failure_dragging`, `failure_hanging`).
+    /// The gait verdict's name (`success`, `failure_dragging`, `failure_hanging`, `no_gait`).
     pub verdict: String,
     pub hills_episodes: usize,
     pub hills_falls: usize,

@@ -17,8 +17,8 @@ use crate::config::{Config, RewardWeights};
 use crate::error::Error;
 use crate::files::write_atomic;
 
-/// Number of reward terms (paper Sec. III-E).
-use crate::reward::NUM_TERMS;
+/// Number of reward terms (paper Sec. III-E) and their names.
+use crate::reward::{NUM_TERMS, TERM_NAMES};
 /// Seed stream of the weight-noise draws (apart from the trainers' streams).
 const NOISE_STREAM: u64 = 1 << 41;
 
@@ -56,8 +56,16 @@ pub struct Job {
     pub variant: usize,
     /// The weight of each noised term (1-based term number as the key).
     pub weights: BTreeMap<String, f64>,
+    /// The noise factor 1 + U(−N, N) of each noised term; a scheduled term's curve is
+    /// scaled by it.
+    #[serde(default)]
+    pub factors: BTreeMap<String, f64>,
     pub config: PathBuf,
     pub run: PathBuf,
+    /// The job's total iterations: its run is finished when `run/last.safetensors` has
+    /// them (0 in a sweep.json written before this field: any checkpoint is final).
+    #[serde(default)]
+    pub iterations: usize,
     pub command: String,
 }
 
@@ -184,6 +192,7 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                 }
                 let mut name = format!("{}_s{seed}", mode.name());
                 let mut weights = BTreeMap::new();
+                let mut factors = BTreeMap::new();
                 if spec.weight_noise > 0.0 {
                     // The same (seed, variant) draws the same factors in every mode, so the
                     // modes are compared on the same reward variants.
@@ -194,6 +203,12 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                         let f = 1.0 + rng.random_range(-spec.weight_noise..=spec.weight_noise);
                         w[t - 1] *= f;
                         weights.insert(t.to_string(), w[t - 1]);
+                        factors.insert(t.to_string(), f);
+                        // A term whose weight follows a schedule gets its whole curve
+                        // scaled by the same factor (the curve replaces the fixed weight).
+                        if let Some(c) = cfg.schedule.reward_weights.get_mut(TERM_NAMES[t - 1]) {
+                            c.0.iter_mut().for_each(|p| p[1] *= f);
+                        }
                     }
                     cfg.reward.weights = RewardWeights(w);
                     name = format!("{name}_w{variant}");
@@ -201,8 +216,10 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                 let config = spec.out.join("configs").join(format!("{name}.toml"));
                 cfg.validate(&config.display().to_string())?;
                 let run = spec.out.join("runs").join(&name);
+                // `--continue` makes the line safe to run again: an interrupted job
+                // resumes from its last checkpoint, a finished one returns at once.
                 let mut command = format!(
-                    "{} train --config {} --out {} --quiet",
+                    "{} train --config {} --out {} --quiet --continue --eval-every 0",
                     shell_quote(&spec.bin),
                     shell_quote(&config.display().to_string()),
                     shell_quote(&run.display().to_string()),
@@ -223,8 +240,10 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                     seed,
                     variant,
                     weights,
+                    factors,
                     config,
                     run,
+                    iterations: cfg.ppo.iterations,
                     command,
                 });
                 configs.push(cfg);
@@ -241,8 +260,27 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
 }
 
 /// Plans `spec` and writes `DIR/configs/*.toml`, `DIR/jobs.txt` and `DIR/sweep.json`.
+/// A folder that already holds a sweep must hold this one (the job lines' executable may
+/// differ), so that running it again continues it rather than mixing two studies.
 pub fn write(spec: &SweepSpec) -> Result<Manifest, Error> {
     let (manifest, configs) = plan(spec)?;
+    if spec.out.join("sweep.json").exists() {
+        let old = read_manifest(&spec.out)?;
+        let plain = |m: &Manifest| {
+            let mut m = m.clone();
+            m.jobs.iter_mut().for_each(|j| j.command.clear());
+            m
+        };
+        if plain(&old) != plain(&manifest) {
+            return Err(Error::invalid(
+                "--out",
+                format!(
+                    "{} holds another sweep (its sweep.json plans other jobs); give a new folder to start a new one",
+                    spec.out.display()
+                ),
+            ));
+        }
+    }
     crate::files::create_out_dir(&spec.out.join("configs"))?;
     for (job, cfg) in manifest.jobs.iter().zip(&configs) {
         let text = format!(
@@ -300,11 +338,16 @@ fn slot_cpus(slot: usize, slots: usize) -> Vec<usize> {
 }
 
 fn spawn(job: &Job, log: &Path, slot: usize, slots: usize) -> Result<Child, Error> {
-    let file = std::fs::File::create(log).map_err(|e| Error::Io {
-        path: log.display().to_string(),
-        what: "cannot create the job log".into(),
-        source: e,
-    })?;
+    // Appended to, so that a job continued after an interruption keeps its first log.
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .map_err(|e| Error::Io {
+            path: log.display().to_string(),
+            what: "cannot create the job log".into(),
+            source: e,
+        })?;
     let err_file = file.try_clone().map_err(|e| Error::Io {
         path: log.display().to_string(),
         what: "cannot open the job log".into(),
@@ -342,7 +385,8 @@ fn spawn(job: &Job, log: &Path, slot: usize, slots: usize) -> Result<Child, Erro
 
 /// Runs the jobs of `manifest`, `parallel` at a time (each on its share of the CPUs), with
 /// each job's output in `dir/logs/NAME.log`. Every job runs even if one fails; the outcomes
-/// say which did.
+/// say which did. The job lines continue an interrupted run and return at once for a
+/// finished one (`train --continue`), so running a sweep again completes it.
 pub fn run_jobs(
     manifest: &Manifest,
     dir: &Path,
@@ -442,7 +486,7 @@ mod tests {
         assert_eq!(cfgs[4].ppo.iterations, 50);
         assert_eq!(
             m.jobs[4].command,
-            "rhyloc train --config sweeps/x/configs/rhy_inc_s1.toml --out sweeps/x/runs/rhy_inc_s1 --quiet --iterations 50"
+            "rhyloc train --config sweeps/x/configs/rhy_inc_s1.toml --out sweeps/x/runs/rhy_inc_s1 --quiet --continue --eval-every 0 --iterations 50"
         );
     }
 
@@ -474,6 +518,30 @@ mod tests {
             distinct.insert(format!("{:?}", &w[5..8]));
         }
         assert_eq!(distinct.len(), 12, "every job draws its own weights");
+    }
+
+    #[test]
+    fn weight_noise_scales_a_scheduled_terms_curve_by_the_same_factor() {
+        let mut s = spec();
+        s.weight_noise = 0.3;
+        s.variants = 2;
+        let curve = crate::schedule::Curve(vec![[0.0, 1.0], [4e6, 1.0], [6e6, 2.0]]);
+        s.config
+            .schedule
+            .reward_weights
+            .insert("foot_stance".into(), curve.clone());
+        let (m, cfgs) = plan(&s).unwrap();
+        for (job, cfg) in m.jobs.iter().zip(&cfgs) {
+            let f = job.factors["7"];
+            assert!((0.7..=1.3).contains(&f) && f != 1.0, "{}: {f}", job.name);
+            let got = &cfg.schedule.reward_weights["foot_stance"].0;
+            for (g, p) in got.iter().zip(&curve.0) {
+                assert_eq!(g[0], p[0]);
+                assert_eq!(g[1], p[1] * f, "{}", job.name);
+            }
+            // The fixed weight, which the curve replaces, carries the same factor.
+            assert_eq!(job.weights["7"], RewardWeights::default().0[6] * f);
+        }
     }
 
     #[test]

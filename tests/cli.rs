@@ -21,6 +21,10 @@ fn train_quick(dir: &std::path::Path, iterations: &str) {
     ]);
 }
 
+fn as_str(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let err = fails(args);
     assert!(err.contains(needle), "{args:?}: {err}");
@@ -961,19 +965,27 @@ fn deploy_refuses_bad_input_in_one_line() {
 /// contact at least `DUTY_DRAGGING` of the time or never lifting `CLEARANCE_MIN_M` drags
 /// (Failure I); the first such leg is named.
 fn verdict_from_legs(gait: &serde_json::Value) -> (serde_json::Value, serde_json::Value) {
-    use rhyloc::eval::gait::{CLEARANCE_MIN_M, DUTY_DRAGGING, DUTY_HANGING};
+    use rhyloc::eval::gait::{CLEARANCE_MIN_M, DUTY_DRAGGING, DUTY_HANGING, NO_GAIT_PROGRESS_MIN};
     let legs = gait["legs"].as_array().expect("per-leg figures");
     assert_eq!(legs.len(), 4, "{gait}");
     let duty = |l: &serde_json::Value| l["duty_factor"].as_f64().unwrap();
     let clearance = |l: &serde_json::Value| l["swing_clearance_m"].as_f64().unwrap();
+    let drags =
+        |l: &&serde_json::Value| duty(l) >= DUTY_DRAGGING || clearance(l) < CLEARANCE_MIN_M as f64;
+    let motion = &gait["motion"];
+    let mean_vx = motion["mean_vx_mps"].as_f64().unwrap();
+    let command_vx = motion["command_vx_mps"].as_f64().unwrap();
+    if motion["fell"].as_bool().unwrap() || legs.iter().all(|l| drags(&l)) {
+        return ("no_gait".into(), serde_json::Value::Null);
+    }
     if let Some(l) = legs.iter().find(|l| duty(l) <= DUTY_HANGING) {
         return ("failure_hanging".into(), l["leg"].clone());
     }
-    if let Some(l) = legs
-        .iter()
-        .find(|l| duty(l) >= DUTY_DRAGGING || clearance(l) < CLEARANCE_MIN_M as f64)
-    {
+    if let Some(l) = legs.iter().find(drags) {
         return ("failure_dragging".into(), l["leg"].clone());
+    }
+    if mean_vx < NO_GAIT_PROGRESS_MIN * command_vx {
+        return ("no_gait".into(), serde_json::Value::Null);
     }
     ("success".into(), serde_json::Value::Null)
 }
@@ -1114,33 +1126,109 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     assert_eq!(finished["leg"], ev["gait"]["leg"], "{finished} / {ev}");
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
+    let experiment = dir.file_name().unwrap().to_str().unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "experiment,mode,jobs,success,failure_dragging,failure_hanging,no_gait,unfinished"
+    );
     assert!(
-        csv.lines().nth(2).unwrap().starts_with("rhy_inc,2,0,0,0,2"),
+        csv.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with(&format!("{experiment},rhy_inc,2,0,0,0,0,2")),
         "{csv}"
     );
+    // Running a finished job's line again does nothing and keeps its checkpoint.
+    let before = std::fs::read(&job).unwrap();
+    let again = Command::new("sh")
+        .arg("-c")
+        .arg(lines[0])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert!(
+        String::from_utf8_lossy(&again.stderr).contains("nothing to do"),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(std::fs::read(&job).unwrap(), before);
     let png = std::fs::read(dir.join("sweep.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(dir.join("sweep_runs.csv").exists());
 
-    // --run: a one-job sweep runs here and says where its log is.
+    // --run: a one-job sweep of 2 iterations, interrupted after 1 (its line run with
+    // `--iterations 1`), counts as unfinished and continues from its checkpoint when the
+    // sweep runs again.
     let one = dir.join("one");
-    let r = succeeds(&[
-        "sweep",
-        "--config",
-        "configs/quick.toml",
-        "--seeds",
-        "3",
-        "--iterations",
-        "1",
-        "--out",
-        one.to_str().unwrap(),
-        "--run",
-        "-j",
-        "2",
-    ]);
+    let one_sweep = |iterations: &str| -> Vec<String> {
+        [
+            "sweep",
+            "--config",
+            "configs/quick.toml",
+            "--seeds",
+            "3",
+            "--iterations",
+            iterations,
+            "--out",
+            one.to_str().unwrap(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    succeeds(&as_str(&one_sweep("2")));
+    let line = std::fs::read_to_string(one.join("jobs.txt")).unwrap();
+    let cut = line.trim().replace("--iterations 2", "--iterations 1");
+    let status = Command::new("sh")
+        .arg("-c")
+        .arg(&cut)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success(), "{cut}");
+    let r = succeeds(&["eval", "--sweep", one.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["rows"][0]["iteration"], 1);
+    assert_eq!(v["rows"][0]["verdict"], "unfinished", "{v}");
+    let mut run = one_sweep("2");
+    run.extend(["--run", "-j", "2"].map(String::from));
+    let r = succeeds(&as_str(&run));
     assert!(String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 done"));
-    assert!(one.join("runs/rhy_inc_s3/last.safetensors").exists());
-    assert!(one.join("logs/rhy_inc_s3.log").exists());
+    let metrics = std::fs::read_to_string(one.join("runs/rhy_inc_s3/metrics.csv")).unwrap();
+    assert_eq!(
+        metrics.lines().count(),
+        3,
+        "header and iterations 1 and 2: {metrics}"
+    );
+    let log = std::fs::read_to_string(one.join("logs/rhy_inc_s3.log")).unwrap();
+    assert!(log.contains("done after 2 iterations"), "{log}");
+    // Another plan in the same folder is refused rather than mixed in.
+    fails_with(&as_str(&one_sweep("3")), "holds another sweep");
+    // Two experiments side by side need a common --out; each keeps its name.
+    fails_with(
+        &["eval", "--sweep", d, "--sweep", one.to_str().unwrap()],
+        "--out",
+    );
+    let both = dir.join("both");
+    let r = succeeds(&[
+        "eval",
+        "--sweep",
+        d,
+        "--sweep",
+        one.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let experiments: Vec<&str> = v["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["experiment"].as_str().unwrap())
+        .collect();
+    assert_eq!(experiments, [experiment, experiment, "one"], "{v}");
+    assert_eq!(v["modes"][2]["unfinished"], 0, "{v}");
 
     fails_with(
         &[
@@ -1170,6 +1258,78 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
         &["eval", "--sweep", "no/such/sweep"],
         "no/such/sweep/sweep.json: cannot read the sweep",
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_command_outside_the_trained_range_runs_with_one_warning_naming_the_range() {
+    // quick.toml's v̂x range [0.3, 2] with its upper end scheduled 0.6 -> 1.2 m/s over 4
+    // iterations: after 2 the policy has been trained on v̂x 0.3 to 0.9 m/s.
+    let dir = std::env::temp_dir().join(format!("rhyloc-range-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let quick = std::fs::read_to_string("configs/quick.toml").unwrap();
+    let cfg = dir.join("c.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "{quick}\n[schedule]\nover = \"iterations\"\ncommand_vx_max = [[0, 0.6], [4, 1.2]]\n"
+        ),
+    )
+    .unwrap();
+    let run = dir.join("run");
+    succeeds(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--iterations",
+        "2",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+        "--eval-every",
+        "0",
+    ]);
+    let p = run.join("policy.safetensors");
+    let p = p.to_str().unwrap();
+    let stderr = |args: &[&str]| String::from_utf8_lossy(&succeeds(args).stderr).into_owned();
+    let warned = stderr(&[
+        "eval",
+        "--checkpoint",
+        p,
+        "--command",
+        "1,0,0",
+        "--seconds",
+        "2",
+    ]);
+    let lines: Vec<&str> = warned.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(lines.len(), 1, "{warned}");
+    assert!(
+        lines[0].contains("trained on vx 0.3 to 0.9 m/s, vy -1 to 1 m/s, wz -1 to 1 rad/s")
+            && lines[0].contains("(vx 1 m/s at 0 s)"),
+        "{warned}"
+    );
+    let quiet = stderr(&[
+        "eval",
+        "--checkpoint",
+        p,
+        "--command",
+        "0.9,0,0",
+        "--seconds",
+        "2",
+    ]);
+    assert!(!quiet.contains("warning"), "{quiet}");
+    let deployed = stderr(&[
+        "deploy",
+        "--sim",
+        "--policy",
+        p,
+        "--command",
+        "0.5,0,1.5",
+        "--duration",
+        "0.2",
+    ]);
+    assert!(deployed.contains("(wz 1.5 rad/s at 0 s)"), "{deployed}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

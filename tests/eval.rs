@@ -1,6 +1,13 @@
 //! Evaluation: the gait classifier on constructed contact sequences, and the figure files.
 
-use rhyloc::eval::gait::{Verdict, classify};
+use rhyloc::eval::gait::{Motion, NO_GAIT_PROGRESS_MIN, Verdict, classify};
+
+/// A base that walks at the commanded 1 m/s without falling.
+const WALKING: Motion = Motion {
+    fell: false,
+    mean_vx_mps: 1.0,
+    command_vx_mps: 1.0,
+};
 
 /// `steps` samples of a gait where leg l is down while (t / period + offset[l]) mod 1 < duty[l];
 /// lifted feet rise to `lift[l]` metres.
@@ -20,7 +27,7 @@ fn gait(offset: [f64; 4], duty: [f64; 4], lift: [f32; 4]) -> (Vec<[bool; 4]>, Ve
 #[test]
 fn a_trot_is_a_success() {
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
-    let r = classify(&c, &h);
+    let r = classify(&c, &h, &WALKING);
     assert_eq!(r.verdict, Verdict::Success, "{r:?}");
     assert!(
         r.legs
@@ -41,11 +48,11 @@ fn footfall_patterns_are_named_from_pair_agreement() {
     ];
     for (offset, name) in cases {
         let (c, h) = gait(offset, [0.5; 4], [0.06; 4]);
-        let r = classify(&c, &h);
+        let r = classify(&c, &h, &WALKING);
         assert_eq!(r.pattern, name, "{offset:?}: {:?}", r.pairs);
     }
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
-    let p = classify(&c, &h).pairs;
+    let p = classify(&c, &h, &WALKING).pairs;
     assert_eq!((p.diagonal, p.lateral, p.same_side), (1.0, 0.0, 0.0));
 }
 
@@ -53,7 +60,7 @@ fn footfall_patterns_are_named_from_pair_agreement() {
 fn a_leg_that_never_leaves_the_ground_is_dragging() {
     // RL always down.
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 1.0], [0.06; 4]);
-    let r = classify(&c, &h);
+    let r = classify(&c, &h, &WALKING);
     assert_eq!(
         (r.verdict, r.leg),
         (Verdict::FailureDragging, Some("RL")),
@@ -61,7 +68,7 @@ fn a_leg_that_never_leaves_the_ground_is_dragging() {
     );
     // FR lifts but scuffs: out of contact, never 1 cm up.
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.004, 0.06, 0.06, 0.06]);
-    let r = classify(&c, &h);
+    let r = classify(&c, &h, &WALKING);
     assert_eq!(
         (r.verdict, r.leg),
         (Verdict::FailureDragging, Some("FR")),
@@ -70,10 +77,45 @@ fn a_leg_that_never_leaves_the_ground_is_dragging() {
 }
 
 #[test]
+fn a_robot_that_falls_stands_or_stalls_has_no_gait() {
+    let (trot_c, trot_h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
+    // A clean trot, but the robot fell: no gait, whatever the legs did.
+    let fell = Motion {
+        fell: true,
+        ..WALKING
+    };
+    let r = classify(&trot_c, &trot_h, &fell);
+    assert_eq!((r.verdict, r.leg), (Verdict::NoGait, None), "{r:?}");
+    // All four feet down the whole time: it stands (not four dragging legs).
+    let (c, h) = gait([0.0; 4], [1.0; 4], [0.06; 4]);
+    let r = classify(&c, &h, &WALKING);
+    assert_eq!((r.verdict, r.leg), (Verdict::NoGait, None), "{r:?}");
+    // A trot in place: the legs step, the base moves 5 % of the command.
+    let stalled = Motion {
+        mean_vx_mps: 0.05,
+        ..WALKING
+    };
+    assert_eq!(
+        classify(&trot_c, &trot_h, &stalled).verdict,
+        Verdict::NoGait
+    );
+    // Just above the progress threshold it walks.
+    let slow = Motion {
+        mean_vx_mps: NO_GAIT_PROGRESS_MIN + 0.01,
+        ..WALKING
+    };
+    assert_eq!(classify(&trot_c, &trot_h, &slow).verdict, Verdict::Success);
+    // One leg dragging while the robot does not move is still the paper's Failure I.
+    let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5, 0.5, 0.5, 1.0], [0.06; 4]);
+    let r = classify(&c, &h, &stalled);
+    assert_eq!((r.verdict, r.leg), (Verdict::FailureDragging, Some("RL")));
+}
+
+#[test]
 fn a_leg_that_never_touches_down_is_hanging() {
     // FL never down.
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.6, 0.0, 0.6, 0.6], [0.06; 4]);
-    let r = classify(&c, &h);
+    let r = classify(&c, &h, &WALKING);
     assert_eq!(
         (r.verdict, r.leg),
         (Verdict::FailureHanging, Some("FL")),

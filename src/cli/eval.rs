@@ -20,10 +20,11 @@ pub struct Args {
     /// A training run's folder (repeatable): learning curves of its checkpoints
     #[arg(long, conflicts_with = "sweep")]
     pub run: Vec<PathBuf>,
-    /// A folder written by `rhyloc sweep`: the gait verdict of every job's final
-    /// checkpoint, tabulated per mode (sweep.csv, sweep_runs.csv, sweep.png)
+    /// A folder written by `rhyloc sweep` (repeatable, one per experiment): the gait
+    /// verdict of every job's final checkpoint, tabulated per experiment and mode
+    /// (sweep.csv, sweep_runs.csv, sweep.png)
     #[arg(long)]
-    pub sweep: Option<PathBuf>,
+    pub sweep: Vec<PathBuf>,
     /// Write CSV + PNG figures here (command tracking, gait verdict, foot trajectory,
     /// stride; or learning curves with --run)
     #[arg(long)]
@@ -95,10 +96,19 @@ pub fn run(args: Args) -> Result<(), Error> {
         json,
     } = args;
     check_range("--seconds", seconds, 2.0, 3600.0, "")?;
-    if let Some(dir) = sweep {
-        let out = out.unwrap_or_else(|| dir.clone());
+    if !sweep.is_empty() {
+        let out = match (out, sweep.as_slice()) {
+            (Some(o), _) => o,
+            (None, [one]) => one.clone(),
+            (None, _) => {
+                return Err(Error::invalid(
+                    "--out",
+                    "several --sweep folders need --out for their common table",
+                ));
+            }
+        };
         let model = load_robot(&robot)?;
-        let t = rhyloc::eval::sweep_table::sweep_table(&dir, &out, &model, &pinned_pool(0))?;
+        let t = rhyloc::eval::sweep_table::sweep_table(&sweep, &out, &model, &pinned_pool(0))?;
         report::print(&t, json);
         return Ok(());
     }
@@ -130,7 +140,11 @@ pub fn run(args: Args) -> Result<(), Error> {
     }
     let mut protocol = Protocol::eval().with(terrain, pushes, seconds, seed.unwrap_or(EVAL_SEED));
     if let Some(c) = command {
-        protocol = protocol.only(rhyloc::deploy::parse_command(&c)?);
+        let c = rhyloc::deploy::parse_command(&c)?;
+        if let Some(w) = policy.command_range_warning(&[(0.0, c)]) {
+            eprintln!("rhyloc: {w}");
+        }
+        protocol = protocol.only(c);
     }
     // The video is opened before any work too.
     let video = (video.as_ref())

@@ -75,10 +75,9 @@ pub fn run(args: Args) -> Result<(), Error> {
             .display()
             .to_string(),
     };
-    let mut base = Config::load(&config)?;
+    let (mut base, text) = Config::load_with_text(&config)?;
     if let Some(r) = &robot {
         let model = rhyloc::robot::load(Some(r), None)?;
-        let text = rhyloc::files::read_text(&config, "cannot read config")?;
         let file = config.display().to_string();
         model
             .profile

@@ -44,6 +44,11 @@ pub struct Args {
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
+    /// With --config: if OUT already holds this config's run (OUT/last.safetensors),
+    /// resume it, or do nothing if it has reached its iterations; else start afresh.
+    /// Makes a job line safe to run again after an interruption (`rhyloc sweep`).
+    #[arg(long = "continue", requires = "config", conflicts_with = "init")]
+    pub continue_run: bool,
 }
 
 pub fn run(args: Args) -> Result<(), Error> {
@@ -58,6 +63,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         minutes,
         eval_every,
         quiet,
+        continue_run,
     } = args;
     if iterations == Some(0) {
         return Err(Error::invalid("--iterations", "must be at least 1"));
@@ -69,14 +75,28 @@ pub fn run(args: Args) -> Result<(), Error> {
     let model = load_robot(&robot)?;
     let start = match (config, resume) {
         (Some(c), None) => {
-            let mut config = Box::new(Config::load(&c)?);
-            let text = rhyloc::files::read_text(&c, "cannot read config")?;
+            let (config, text) = Config::load_with_text(&c)?;
+            let mut config = Box::new(config);
             let file = c.display().to_string();
             model
                 .profile
                 .apply_config(&mut config, &model, Some(&text), &file)?;
+            let last = out.join("last.safetensors");
             match init {
                 Some(from) => Start::Init { config, from },
+                None if continue_run && last.exists() => {
+                    let total = iterations.unwrap_or(config.ppo.iterations);
+                    match continued(&config, seed, &last, total)? {
+                        Some(done) => {
+                            eprintln!(
+                                "rhyloc: {} is trained ({done} of {total} iterations): nothing to do",
+                                out.display()
+                            );
+                            return Ok(());
+                        }
+                        None => Start::Resume(last),
+                    }
+                }
                 None => Start::Fresh(config),
             }
         }
@@ -127,4 +147,33 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// For `--continue`: the iterations of the run in `last` if it has reached `total`, `None`
+/// if it should resume; refused if it was trained on another config than `config` (with
+/// `seed` applied), iteration counts aside.
+fn continued(
+    config: &Config,
+    seed: Option<u64>,
+    last: &std::path::Path,
+    total: usize,
+) -> Result<Option<usize>, Error> {
+    let ck = rhyloc::ppo::checkpoint::Checkpoint::load(last)?;
+    let mut want = config.clone();
+    if let Some(s) = seed {
+        want.env.seed = s;
+    }
+    let mut have = ck.config.clone();
+    want.ppo.iterations = 0;
+    have.ppo.iterations = 0;
+    if want != have {
+        return Err(Error::invalid(
+            "--continue",
+            format!(
+                "{} holds a run of another configuration; give another --out or remove it",
+                last.display()
+            ),
+        ));
+    }
+    Ok((ck.state.iteration >= total).then_some(ck.state.iteration))
 }

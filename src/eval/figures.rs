@@ -103,8 +103,15 @@ const GAIT_STREAM: u64 = 999;
 /// `eval --out` and `eval --sweep`).
 pub fn gait_episode(policy: &Policy, model: &RobotModel) -> (GaitReport, Trace) {
     let p = Protocol::gait();
-    let (_, tr) = run_episode_traced(policy, model, &p.setup, p.commands[0], GAIT_STREAM);
-    (gait::classify(&tr.contacts, &tr.foot_height_m), tr)
+    let command = p.commands[0];
+    let (ep, tr) = run_episode_traced(policy, model, &p.setup, command, GAIT_STREAM);
+    let n = tr.vel_body.len().max(1) as f64;
+    let motion = gait::Motion {
+        fell: ep.fell,
+        mean_vx_mps: tr.vel_body.iter().map(|v| v[0] as f64).sum::<f64>() / n,
+        command_vx_mps: command[0] as f64,
+    };
+    (gait::classify(&tr.contacts, &tr.foot_height_m, &motion), tr)
 }
 
 /// One tracking-figure episode: axis, commanded value, repeat, achieved mean, stride

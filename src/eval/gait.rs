@@ -1,7 +1,9 @@
 //! The gait verdict of the paper's Fig. 3: success, or Failure I (a leg dragging: it never
 //! clears the ground) or Failure II (a leg hanging: it never touches down), from each leg's
-//! duty factor and swing clearance over an episode; and which footfall pattern the legs
-//! keep (trot, pace, bound), from how their contacts line up in pairs.
+//! duty factor and swing clearance over an episode; `no_gait` (not one of the paper's
+//! categories) for a robot that falls, stands, or steps without going anywhere; and which
+//! footfall pattern the legs keep (trot, pace, bound), from how their contacts line up in
+//! pairs.
 
 use serde::Serialize;
 
@@ -17,6 +19,9 @@ pub const DUTY_HANGING: f64 = 0.03;
 /// A footfall pattern is named when its pairs' contacts agree at least this share of the
 /// time (and more than the other kinds of pair do).
 pub const PATTERN_AGREEMENT_MIN: f64 = 0.75;
+/// A robot whose mean forward speed stays under this share of the commanded speed does not
+/// walk (`no_gait`), however its legs move.
+pub const NO_GAIT_PROGRESS_MIN: f64 = 0.1;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LegGait {
@@ -34,6 +39,9 @@ pub enum Verdict {
     Success,
     FailureDragging,
     FailureHanging,
+    /// The robot fell, stood (no leg lifts), or stepped without moving: not a gait at all.
+    /// The paper has no such category; it is counted apart from its two failures.
+    NoGait,
 }
 
 impl Verdict {
@@ -43,6 +51,7 @@ impl Verdict {
             Verdict::Success => "success",
             Verdict::FailureDragging => "failure_dragging",
             Verdict::FailureHanging => "failure_hanging",
+            Verdict::NoGait => "no_gait",
         }
     }
 }
@@ -103,10 +112,30 @@ pub struct GaitReport {
     pub pairs: PairAgreement,
     /// [`PairAgreement::pattern`] of `pairs`.
     pub pattern: &'static str,
+    /// What the base did (the `no_gait` checks).
+    pub motion: Motion,
 }
 
-/// Classifies per-step contacts and foot heights (m) of one episode.
-pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]) -> GaitReport {
+/// What the base did over the classified episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Motion {
+    /// The robot fell before the episode's end.
+    pub fell: bool,
+    /// Mean forward speed of the base over the episode (body frame, m/s).
+    pub mean_vx_mps: f64,
+    /// The commanded forward speed (m/s).
+    pub command_vx_mps: f64,
+}
+
+/// Classifies per-step contacts and foot heights (m) of one episode and what the base did:
+/// `no_gait` if it fell or no leg ever lifts (it stands); else Failure II if a leg never
+/// touches down, Failure I if a leg never lifts; else `no_gait` if the base covered less
+/// than [`NO_GAIT_PROGRESS_MIN`] of the commanded speed (stepping in place); else success.
+pub fn classify(
+    contacts: &[[bool; NUM_LEGS]],
+    foot_height_m: &[[f32; NUM_LEGS]],
+    motion: &Motion,
+) -> GaitReport {
     assert_eq!(
         contacts.len(),
         foot_height_m.len(),
@@ -131,13 +160,19 @@ pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]
             }
         })
         .collect();
+    let drags = |g: &LegGait| {
+        g.duty_factor >= DUTY_DRAGGING || g.swing_clearance_m < CLEARANCE_MIN_M as f64
+    };
     let hanging = legs.iter().find(|g| g.duty_factor <= DUTY_HANGING);
-    let dragging = legs
-        .iter()
-        .find(|g| g.duty_factor >= DUTY_DRAGGING || g.swing_clearance_m < CLEARANCE_MIN_M as f64);
+    let dragging = legs.iter().find(|g| drags(g));
+    let stands = legs.iter().all(drags);
+    let stalls = motion.command_vx_mps > 0.0
+        && motion.mean_vx_mps < NO_GAIT_PROGRESS_MIN * motion.command_vx_mps;
     let (verdict, leg) = match (hanging, dragging) {
+        _ if motion.fell || stands => (Verdict::NoGait, None),
         (Some(g), _) => (Verdict::FailureHanging, Some(g.leg)),
         (None, Some(g)) => (Verdict::FailureDragging, Some(g.leg)),
+        (None, None) if stalls => (Verdict::NoGait, None),
         (None, None) => (Verdict::Success, None),
     };
     let pairs = PairAgreement::of(contacts);
@@ -147,6 +182,7 @@ pub fn classify(contacts: &[[bool; NUM_LEGS]], foot_height_m: &[[f32; NUM_LEGS]]
         legs,
         pairs,
         pattern: pairs.pattern(),
+        motion: *motion,
     }
 }
 

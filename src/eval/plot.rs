@@ -160,16 +160,17 @@ fn draw(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<(), Er
     root.present().map_err(|e| err(e.to_string()))
 }
 
-/// A grouped bar chart: one group of bars per category, one bar per series (counts).
+/// A bar chart panel: one bar per category, its series stacked (the paper's Fig. 3 counts).
 #[derive(Clone, Debug, Default)]
 pub struct Bars {
     pub title: String,
     pub y_label: String,
     pub categories: Vec<String>,
+    /// Stacked bottom to top in this order.
     pub series: Vec<BarSeries>,
 }
 
-/// One bar per category, in one colour.
+/// One segment of each category's bar, in one colour.
 #[derive(Clone, Debug, Default)]
 pub struct BarSeries {
     pub name: String,
@@ -177,66 +178,83 @@ pub struct BarSeries {
     pub values: Vec<f64>,
 }
 
-/// Draws `bars` into a PNG (through a temporary file, renamed into place).
-pub fn save_bars_png(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
-    save_via_tmp(path, |tmp| draw_bars(tmp, bars, width, height))
+/// Draws `panels` side by side, on one y scale, into a PNG (through a temporary file,
+/// renamed into place).
+pub fn save_bars_png(path: &Path, panels: &[Bars], width: u32, height: u32) -> Result<(), Error> {
+    save_via_tmp(path, |tmp| draw_bars(tmp, panels, width, height))
 }
 
-fn draw_bars(path: &Path, bars: &Bars, width: u32, height: u32) -> Result<(), Error> {
+fn draw_bars(path: &Path, panels: &[Bars], width: u32, height: u32) -> Result<(), Error> {
     register_font();
     let err = draw_err(path);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let n = bars.categories.len().max(1);
-    let k = bars.series.len().max(1);
-    let top = bars
-        .series
+    // The tallest stack of any panel sets the common scale.
+    let top = panels
         .iter()
-        .flat_map(|s| s.values.iter().copied())
+        .flat_map(|b| {
+            (0..b.categories.len()).map(|i| {
+                b.series
+                    .iter()
+                    .map(|s| s.values.get(i).copied().unwrap_or(0.0))
+                    .sum::<f64>()
+            })
+        })
         .fold(1.0f64, f64::max)
         .ceil();
-    let cats = bars.categories.clone();
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&bars.title, (crate::font::FAMILY, 22))
-        .margin(14)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        // Headroom above the tallest bar for the legend.
-        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0f64..(top * 1.45))
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .light_line_style(WHITE)
-        .x_labels(n)
-        .y_labels((top as usize + 1).min(11))
-        .y_label_formatter(&|y: &f64| format!("{y:.0}"))
-        .x_label_formatter(&|x: &f64| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 {
-                cats.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
-        .y_desc(&bars.y_label)
-        .label_style((crate::font::FAMILY, 16))
-        .axis_desc_style((crate::font::FAMILY, 17))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    let width_each = 0.8 / k as f64;
-    for (s, bs) in bars.series.iter().enumerate() {
-        let c = RGBColor(bs.rgb.0, bs.rgb.1, bs.rgb.2);
-        let x_off = -0.4 + width_each * s as f64;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (bars, area) in panels.iter().zip(areas.iter()) {
+        let n = bars.categories.len().max(1);
+        let cats = bars.categories.clone();
+        let mut chart = ChartBuilder::on(area)
+            .caption(&bars.title, (crate::font::FAMILY, 20))
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            // Headroom above the tallest bar for the legend.
+            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0f64..(top * 1.6))
+            .map_err(|e| err(e.to_string()))?;
         chart
-            .draw_series(bs.values.iter().enumerate().map(|(i, &v)| {
-                let x0 = i as f64 + x_off;
-                Rectangle::new([(x0, 0.0), (x0 + width_each * 0.92, v)], c.filled())
-            }))
-            .map_err(|e| err(e.to_string()))?
-            .label(&bs.name)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], c.filled()));
+            .configure_mesh()
+            .disable_x_mesh()
+            .light_line_style(WHITE)
+            .x_labels(n)
+            .y_labels((top as usize + 1).min(11))
+            .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+            .x_label_formatter(&|x: &f64| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    cats.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(&bars.y_label)
+            .label_style((crate::font::FAMILY, 16))
+            .axis_desc_style((crate::font::FAMILY, 17))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let mut base = vec![0.0f64; n];
+        for bs in &bars.series {
+            let c = RGBColor(bs.rgb.0, bs.rgb.1, bs.rgb.2);
+            let rects: Vec<Rectangle<(f64, f64)>> = bs
+                .values
+                .iter()
+                .enumerate()
+                .filter(|&(i, &v)| i < n && v > 0.0)
+                .map(|(i, &v)| {
+                    let (x0, y0) = (i as f64 - 0.35, base[i]);
+                    base[i] += v;
+                    Rectangle::new([(x0, y0), (x0 + 0.7, base[i])], c.filled())
+                })
+                .collect();
+            chart
+                .draw_series(rects)
+                .map_err(|e| err(e.to_string()))?
+                .label(&bs.name)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], c.filled()));
+        }
+        legend!(chart, err);
     }
-    legend!(chart, err);
     root.present().map_err(|e| err(e.to_string()))
 }

@@ -1,6 +1,7 @@
-//! `rhyloc eval --sweep DIR`: the paper's Fig. 3 table — per mode, how many of a sweep's
-//! policies walk with a natural gait and how many drag or hang a leg — from the final
-//! checkpoint of every job `rhyloc sweep` planned.
+//! `rhyloc eval --sweep DIR [--sweep DIR …]`: the paper's Fig. 3 table — per experiment
+//! (one sweep folder each, such as A: reward-weight noise, B: seeds) and mode, how many
+//! policies walk with a natural gait, how many drag or hang a leg, and how many do not
+//! walk at all — from the final checkpoint of every job `rhyloc sweep` planned.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -10,45 +11,113 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::figures::{gait_episode, read_run};
+use super::gait::Verdict;
 use super::plot::{BarSeries, Bars, save_bars_png};
 use super::trot_score;
+use crate::action::ActionMode;
 use crate::error::Error;
 use crate::files::write_atomic;
 use crate::policy::Policy;
 use crate::robot::RobotModel;
-use crate::sweep::read_manifest;
+use crate::sweep::{Job, read_manifest};
+
+/// The verdict of a job without its final checkpoint.
+pub const UNFINISHED: &str = "unfinished";
 
 /// One job of the sweep, evaluated.
 #[derive(Clone, Debug, Serialize)]
 pub struct SweepRow {
+    /// The sweep folder's name (the experiment).
+    pub experiment: String,
     pub name: String,
     pub mode: String,
     pub seed: u64,
     pub variant: usize,
-    /// The noised terms' weights of this job.
+    /// The noised terms' weights of this job, and their noise factors.
     pub weights: BTreeMap<String, f64>,
+    pub factors: BTreeMap<String, f64>,
     /// Iterations of the evaluated checkpoint (0 if the job has not written one).
     pub iteration: usize,
     /// The trainer's last tracking errors (m/s, rad/s); NaN if none yet.
     pub e_vx: f64,
     pub e_wz: f64,
-    /// `success`, `failure_dragging`, `failure_hanging`, or `unfinished` (no checkpoint).
+    /// `success`, `failure_dragging`, `failure_hanging`, `no_gait`, or `unfinished` (no
+    /// checkpoint with the job's iterations yet).
     pub verdict: String,
     /// The failing leg, if one failed.
     pub leg: Option<String>,
     pub trot_score: f64,
 }
 
-/// Successes and failures of one mode.
+/// Successes and failures of one mode in one experiment.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ModeCount {
+    pub experiment: String,
     pub mode: String,
     pub jobs: usize,
     pub success: usize,
     pub failure_dragging: usize,
     pub failure_hanging: usize,
+    /// Fell, stood or stepped in place (not one of the paper's categories).
+    pub no_gait: usize,
     pub unfinished: usize,
 }
+
+impl ModeCount {
+    fn add(&mut self, verdict: &str) {
+        self.jobs += 1;
+        match verdict {
+            v if v == Verdict::Success.name() => self.success += 1,
+            v if v == Verdict::FailureDragging.name() => self.failure_dragging += 1,
+            v if v == Verdict::FailureHanging.name() => self.failure_hanging += 1,
+            v if v == Verdict::NoGait.name() => self.no_gait += 1,
+            _ => self.unfinished += 1,
+        }
+    }
+}
+
+/// One verdict count: its `sweep.csv` column, its `sweep.png` legend label and colour.
+struct CountColumn {
+    csv: &'static str,
+    label: &'static str,
+    rgb: (u8, u8, u8),
+    of: fn(&ModeCount) -> usize,
+}
+
+/// The count columns of `sweep.csv` and the segments of `sweep.png` (bottom to top):
+/// declared once.
+const COUNTS: [CountColumn; 5] = [
+    CountColumn {
+        csv: "success",
+        label: "success",
+        rgb: (44, 160, 44),
+        of: |m| m.success,
+    },
+    CountColumn {
+        csv: "failure_dragging",
+        label: "leg dragging (Failure I)",
+        rgb: (214, 39, 40),
+        of: |m| m.failure_dragging,
+    },
+    CountColumn {
+        csv: "failure_hanging",
+        label: "leg hanging (Failure II)",
+        rgb: (255, 127, 14),
+        of: |m| m.failure_hanging,
+    },
+    CountColumn {
+        csv: "no_gait",
+        label: "no gait: fell, stood or stalled (not in the paper)",
+        rgb: (120, 90, 170),
+        of: |m| m.no_gait,
+    },
+    CountColumn {
+        csv: "unfinished",
+        label: "unfinished",
+        rgb: (170, 170, 170),
+        of: |m| m.unfinished,
+    },
+];
 
 #[derive(Clone, Debug, Serialize)]
 pub struct SweepTable {
@@ -57,110 +126,165 @@ pub struct SweepTable {
     pub files: Vec<PathBuf>,
 }
 
-/// Evaluates every job of the sweep in `dir` and writes `sweep.csv` (per mode),
-/// `sweep_runs.csv` (per job) and `sweep.png` into `out`. Long because it is the table's
-/// whole pipeline (read the manifest, evaluate each finished job, count per mode, write
-/// CSV and PNG), each step a few lines.
+/// Evaluates every job of the sweeps in `dirs` (one experiment each, named by its folder)
+/// and writes `sweep.csv` (per experiment and mode), `sweep_runs.csv` (per job) and
+/// `sweep.png` (a panel per experiment, stacked verdict counts per mode) into `out`.
 pub fn sweep_table(
-    dir: &Path,
+    dirs: &[PathBuf],
     out: &Path,
     model: &RobotModel,
     pool: &rayon::ThreadPool,
 ) -> Result<SweepTable, Error> {
-    let manifest = read_manifest(dir)?;
-    if manifest.jobs.is_empty() {
-        return Err(Error::Config {
-            file: dir.join("sweep.json").display().to_string(),
-            msg: "the sweep has no jobs".into(),
-        });
+    let mut jobs: Vec<(String, Job)> = Vec::new();
+    for dir in dirs {
+        let manifest = read_manifest(dir)?;
+        if manifest.jobs.is_empty() {
+            return Err(Error::Config {
+                file: dir.join("sweep.json").display().to_string(),
+                msg: "the sweep has no jobs".into(),
+            });
+        }
+        let experiment = experiment_name(dir);
+        if jobs.iter().any(|(e, _)| *e == experiment) {
+            return Err(Error::invalid(
+                "--sweep",
+                format!("two sweeps are named {experiment:?}: give folders of different names"),
+            ));
+        }
+        jobs.extend(manifest.jobs.into_iter().map(|j| (experiment.clone(), j)));
     }
     crate::files::create_out_dir(out)?;
     let rows: Vec<Result<SweepRow, Error>> = pool.install(|| {
-        manifest
-            .jobs
-            .par_iter()
-            .map(|job| {
-                let mut row = SweepRow {
-                    name: job.name.clone(),
-                    mode: job.mode.clone(),
-                    seed: job.seed,
-                    variant: job.variant,
-                    weights: job.weights.clone(),
-                    iteration: 0,
-                    e_vx: f64::NAN,
-                    e_wz: f64::NAN,
-                    verdict: "unfinished".into(),
-                    leg: None,
-                    trot_score: f64::NAN,
-                };
-                let ckpt = job.run.join("last.safetensors");
-                if !ckpt.exists() {
-                    return Ok(row);
-                }
-                let policy = Policy::load(&ckpt)?;
-                if let Some(why) = policy.spec.mismatch(model) {
-                    return Err(Error::invalid(
-                        "--sweep",
-                        format!("{}: {why}", ckpt.display()),
-                    ));
-                }
-                if let Ok((_, track)) = read_run(&job.run)
-                    && let Some(last) = track.last()
-                {
-                    row.e_vx = last.e_vx;
-                    row.e_wz = last.e_wz;
-                }
-                let (g, tr) = gait_episode(&policy, model);
-                row.iteration = policy.iteration;
-                row.verdict = g.verdict.name().into();
-                row.leg = g.leg.map(str::to_string);
-                row.trot_score = trot_score(&tr.contacts);
-                Ok(row)
-            })
+        jobs.par_iter()
+            .map(|(experiment, job)| evaluate_job(experiment, job, model))
             .collect()
     });
     let rows = rows.into_iter().collect::<Result<Vec<_>, _>>()?;
 
-    let mut by_mode: BTreeMap<String, ModeCount> = BTreeMap::new();
+    // Experiments in the order given, modes in the paper's (POS, INC, RHY+POS, RHY+INC).
+    let experiments: Vec<String> = dirs.iter().map(|d| experiment_name(d)).collect();
+    let mode_rank = |m: &str| {
+        ActionMode::ALL
+            .iter()
+            .position(|a| a.name() == m)
+            .unwrap_or(ActionMode::ALL.len())
+    };
+    let mut by_mode: BTreeMap<(usize, usize, String), ModeCount> = BTreeMap::new();
     for r in &rows {
-        let m = by_mode.entry(r.mode.clone()).or_insert_with(|| ModeCount {
-            mode: r.mode.clone(),
-            ..ModeCount::default()
-        });
-        m.jobs += 1;
-        match r.verdict.as_str() {
-            "success" => m.success += 1,
-            "failure_dragging" => m.failure_dragging += 1,
-            "failure_hanging" => m.failure_hanging += 1,
-            _ => m.unfinished += 1,
-        }
+        let e = experiments
+            .iter()
+            .position(|e| *e == r.experiment)
+            .unwrap_or(0);
+        by_mode
+            .entry((e, mode_rank(&r.mode), r.mode.clone()))
+            .or_insert_with(|| ModeCount {
+                experiment: r.experiment.clone(),
+                mode: r.mode.clone(),
+                ..ModeCount::default()
+            })
+            .add(&r.verdict);
     }
     let modes: Vec<ModeCount> = by_mode.into_values().collect();
 
     let mut files = Vec::new();
-    let mut csv = String::from("mode,jobs,success,failure_dragging,failure_hanging,unfinished\n");
+    let names: Vec<&str> = COUNTS.iter().map(|c| c.csv).collect();
+    let mut csv = format!("experiment,mode,jobs,{}\n", names.join(","));
     for m in &modes {
+        let counts: Vec<String> = COUNTS.iter().map(|c| (c.of)(m).to_string()).collect();
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{}",
-            m.mode, m.jobs, m.success, m.failure_dragging, m.failure_hanging, m.unfinished
+            "{},{},{},{}",
+            m.experiment,
+            m.mode,
+            m.jobs,
+            counts.join(",")
         );
     }
     let path = out.join("sweep.csv");
     write_atomic(&path, csv.as_bytes())?;
     files.push(path);
 
-    let mut runs =
-        String::from("name,mode,seed,variant,weights,iteration,e_vx,e_wz,verdict,leg,trot_score\n");
-    for r in &rows {
+    let path = out.join("sweep_runs.csv");
+    write_atomic(&path, runs_csv(&rows).as_bytes())?;
+    files.push(path);
+
+    let path = out.join("sweep.png");
+    let panels = bar_panels(&modes);
+    save_bars_png(&path, &panels, 560 * panels.len() as u32 + 120, 560)?;
+    files.push(path);
+    Ok(SweepTable { modes, rows, files })
+}
+
+/// The experiment's name: the sweep folder's own name.
+fn experiment_name(dir: &Path) -> String {
+    dir.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string())
+}
+
+/// The gait verdict of one job's final checkpoint, or `unfinished` if it has none with the
+/// job's iterations yet.
+fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<SweepRow, Error> {
+    let mut row = SweepRow {
+        experiment: experiment.to_string(),
+        name: job.name.clone(),
+        mode: job.mode.clone(),
+        seed: job.seed,
+        variant: job.variant,
+        weights: job.weights.clone(),
+        factors: job.factors.clone(),
+        iteration: 0,
+        e_vx: f64::NAN,
+        e_wz: f64::NAN,
+        verdict: UNFINISHED.into(),
+        leg: None,
+        trot_score: f64::NAN,
+    };
+    let ckpt = job.run.join("last.safetensors");
+    if !ckpt.exists() {
+        return Ok(row);
+    }
+    let policy = Policy::load(&ckpt)?;
+    if let Some(why) = policy.spec.mismatch(model) {
+        return Err(Error::invalid(
+            "--sweep",
+            format!("{}: {why}", ckpt.display()),
+        ));
+    }
+    row.iteration = policy.iteration;
+    if let Ok((_, track)) = read_run(&job.run)
+        && let Some(last) = track.last()
+    {
+        row.e_vx = last.e_vx;
+        row.e_wz = last.e_wz;
+    }
+    if policy.iteration < job.iterations {
+        return Ok(row);
+    }
+    let (g, tr) = gait_episode(&policy, model);
+    row.verdict = g.verdict.name().into();
+    row.leg = g.leg.map(str::to_string);
+    row.trot_score = trot_score(&tr.contacts);
+    Ok(row)
+}
+
+fn runs_csv(rows: &[SweepRow]) -> String {
+    let mut runs = String::from(
+        "experiment,name,mode,seed,variant,weights,iteration,e_vx,e_wz,verdict,leg,trot_score\n",
+    );
+    for r in rows {
         let weights: Vec<String> = r
             .weights
             .iter()
-            .map(|(t, w)| format!("w{t}={w:.5}"))
+            .map(|(t, w)| match r.factors.get(t) {
+                Some(f) => format!("w{t}={w:.5} (x{f:.4})"),
+                None => format!("w{t}={w:.5}"),
+            })
             .collect();
         let _ = writeln!(
             runs,
-            "{},{},{},{},{},{},{:.4},{:.4},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{},{},{:.3}",
+            r.experiment,
             r.name,
             r.mode,
             r.seed,
@@ -174,50 +298,55 @@ pub fn sweep_table(
             r.trot_score
         );
     }
-    let path = out.join("sweep_runs.csv");
-    write_atomic(&path, runs.as_bytes())?;
-    files.push(path);
+    runs
+}
 
-    let bar = |name: &str, rgb, f: fn(&ModeCount) -> usize| BarSeries {
-        name: name.into(),
-        rgb,
-        values: modes.iter().map(|m| f(m) as f64).collect(),
-    };
-    let mut series = vec![
-        bar("success", (44, 160, 44), |m| m.success),
-        bar("leg dragging (Failure I)", (214, 39, 40), |m| {
-            m.failure_dragging
-        }),
-        bar("leg hanging (Failure II)", (255, 127, 14), |m| {
-            m.failure_hanging
-        }),
-    ];
-    if modes.iter().any(|m| m.unfinished > 0) {
-        series.push(bar("unfinished", (150, 150, 150), |m| m.unfinished));
-    }
-    let bars = Bars {
-        title: format!(
-            "gait verdicts of {} policies ({})",
-            rows.len(),
-            dir.display()
-        ),
-        y_label: "policies".into(),
-        categories: modes.iter().map(|m| m.mode.clone()).collect(),
-        series,
-    };
-    let path = out.join("sweep.png");
-    save_bars_png(&path, &bars, 900, 520)?;
-    files.push(path);
-    Ok(SweepTable { modes, rows, files })
+/// One panel per experiment, a stacked bar per mode; a segment kind that no experiment
+/// has (no `no_gait`, nothing unfinished) is left out of every legend.
+fn bar_panels(modes: &[ModeCount]) -> Vec<Bars> {
+    let mut experiments: Vec<&str> = modes.iter().map(|m| m.experiment.as_str()).collect();
+    experiments.dedup();
+    experiments
+        .iter()
+        .map(|&e| {
+            let ms: Vec<&ModeCount> = modes.iter().filter(|m| m.experiment == e).collect();
+            let total: usize = ms.iter().map(|m| m.jobs).sum();
+            let series = COUNTS
+                .iter()
+                .filter(|c| modes.iter().any(|m| (c.of)(m) > 0) || c.csv == "success")
+                .map(|c| BarSeries {
+                    name: c.label.into(),
+                    rgb: c.rgb,
+                    values: ms.iter().map(|m| (c.of)(m) as f64).collect(),
+                })
+                .collect();
+            Bars {
+                title: format!("{e} ({total} policies)"),
+                y_label: "policies".into(),
+                categories: ms.iter().map(|m| m.mode.clone()).collect(),
+                series,
+            }
+        })
+        .collect()
 }
 
 impl crate::report::Report for SweepTable {
     fn text(&self) -> String {
-        let mut lines = vec!["mode      jobs  success  dragging  hanging  unfinished".to_string()];
+        let mut lines = vec![format!(
+            "{:<16} {:<9} jobs  success  dragging  hanging  no_gait  unfinished",
+            "experiment", "mode"
+        )];
         for m in &self.modes {
             lines.push(format!(
-                "{:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>10}",
-                m.mode, m.jobs, m.success, m.failure_dragging, m.failure_hanging, m.unfinished
+                "{:<16} {:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>7}  {:>10}",
+                m.experiment,
+                m.mode,
+                m.jobs,
+                m.success,
+                m.failure_dragging,
+                m.failure_hanging,
+                m.no_gait,
+                m.unfinished
             ));
         }
         lines.extend(crate::report::wrote(&self.files));
