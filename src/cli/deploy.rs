@@ -147,11 +147,11 @@ pub fn run(args: Args) -> Result<(), Error> {
     };
     let model = load_robot(&robot)?;
     let mut opts = opts;
+    let policy = match &opts.policy {
+        Some(p) => rhyloc::policy::Policy::load(p)?,
+        None => rhyloc::bundled::policy()?,
+    };
     if !teleop {
-        let policy = match &opts.policy {
-            Some(p) => rhyloc::policy::Policy::load(p)?,
-            None => rhyloc::bundled::policy()?,
-        };
         let commands: Vec<(f64, [f32; 3])> = opts
             .run
             .schedule
@@ -163,10 +163,6 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
     }
     let keys = if teleop {
-        let policy = match &opts.policy {
-            Some(p) => rhyloc::policy::Policy::load(p)?,
-            None => rhyloc::bundled::policy()?,
-        };
         let c = &policy.config.env.command;
         let ranges = [c.vx, c.vy, c.wz].map(|r| r.map(|v| v as f32));
         // Start as space leaves it: the trained command nearest to standing.

@@ -46,6 +46,10 @@ pub struct Policy {
     pub env_steps: u64,
 }
 
+/// How far (m/s or rad/s) a command may pass a trained range's end before it is outside:
+/// f32 commands against f64 ranges differ by rounding.
+const COMMAND_RANGE_SLACK: f64 = 1e-6;
+
 /// `v` with at most three decimals, trailing zeros dropped (for messages).
 fn short(v: f64) -> String {
     let s = format!("{v:.3}");
@@ -156,8 +160,7 @@ impl Policy {
             for (k, (axis, unit)) in AXES.iter().enumerate() {
                 let v = cmd[k] as f64;
                 let [lo, hi] = ranges[k];
-                // f32 commands against f64 ranges: a hair of rounding is not outside.
-                if v < lo - 1e-6 || v > hi + 1e-6 {
+                if v < lo - COMMAND_RANGE_SLACK || v > hi + COMMAND_RANGE_SLACK {
                     outside.push(format!("{axis} {} {unit} at {} s", short(v), short(*t_s)));
                 }
             }
