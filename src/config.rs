@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::nn::Activation;
+use crate::per_role::PerRole;
 use crate::reward::{NUM_TERMS, TERM_NAMES, TERMS};
 use crate::schedule::Schedule;
 
@@ -54,6 +55,10 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+fn is_zero_per_role(v: &PerRole<f64>) -> bool {
+    v.values() == [0.0; crate::per_role::NUM_ROLES]
+}
+
 /// Largest |command| a config or schedule may ask for (m/s, rad/s).
 const COMMAND_LIMIT: f64 = 10.0;
 
@@ -93,10 +98,17 @@ pub struct SimConfig {
     pub kp: f64,
     /// PD damping (N·m·s/rad).
     pub kd: f64,
-    /// Motor torque limit (N·m).
-    pub torque_limit_nm: f64,
-    /// Joint speed at which the motor's torque in the direction of motion reaches zero (rad/s).
-    pub speed_limit_rad_s: f64,
+    /// Peak motor torque (N·m), one value or one per role (ab/ad, hip, knee): at stall, up
+    /// to `rated_speed_rad_s`, and always when braking.
+    pub torque_limit_nm: PerRole<f64>,
+    /// No-load joint speed (rad/s), one value or one per role: the motor's torque in the
+    /// direction of motion reaches zero here.
+    pub speed_limit_rad_s: PerRole<f64>,
+    /// Rated joint speed (rad/s), one value or one per role: the full peak torque is
+    /// available along the motion up to here, then falls on a line to zero at
+    /// `speed_limit_rad_s` (a voltage-limited DC motor). 0: the line starts at stall.
+    #[serde(skip_serializing_if = "is_zero_per_role")]
+    pub rated_speed_rad_s: PerRole<f64>,
     /// rapier solver iterations per physics step. 1 is measured to stand, trot and take
     /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (docs/performance.md).
     pub solver_iterations: usize,
@@ -137,8 +149,9 @@ impl Default for SimConfig {
             dt_s: 0.0005,
             kp: 78.0,
             kd: 2.0,
-            torque_limit_nm: 18.0,
-            speed_limit_rad_s: 10.6,
+            torque_limit_nm: PerRole::All(18.0),
+            speed_limit_rad_s: PerRole::All(10.6),
+            rated_speed_rad_s: PerRole::All(0.0),
             solver_iterations: 1,
             contact_frequency_hz: 150.0,
             contact_damping_ratio: 1.0,
@@ -237,25 +250,59 @@ pub fn check_range(file: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<()
 }
 
 impl SimConfig {
+    /// The torque–speed curve of each role: peak, rated and no-load speed in range, and
+    /// the rated speed below the no-load speed.
+    fn validate_motor(&self, file: &str) -> Result<(), Error> {
+        let key = |name: &str, r: usize, v: &PerRole<f64>| match v {
+            PerRole::All(_) => format!("sim.{name}"),
+            PerRole::Roles(_) => format!("sim.{name}[{r}]"),
+        };
+        for r in 0..crate::per_role::NUM_ROLES {
+            let torque = self.torque_limit_nm.role(r);
+            let no_load = self.speed_limit_rad_s.role(r);
+            let rated = self.rated_speed_rad_s.role(r);
+            check_range(
+                file,
+                &key("torque_limit_nm", r, &self.torque_limit_nm),
+                torque,
+                0.0,
+                1000.0,
+            )?;
+            check_range(
+                file,
+                &key("speed_limit_rad_s", r, &self.speed_limit_rad_s),
+                no_load,
+                0.1,
+                1000.0,
+            )?;
+            check_range(
+                file,
+                &key("rated_speed_rad_s", r, &self.rated_speed_rad_s),
+                rated,
+                0.0,
+                1000.0,
+            )?;
+            if rated >= no_load {
+                return Err(Error::Config {
+                    file: file.into(),
+                    msg: format!(
+                        "{} = {rated} must be below {} = {no_load}: the torque falls from \
+                         the rated speed to zero at the no-load speed",
+                        key("rated_speed_rad_s", r, &self.rated_speed_rad_s),
+                        key("speed_limit_rad_s", r, &self.speed_limit_rad_s)
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Range checks; `file` names the source in messages.
     pub fn validate(&self, file: &str) -> Result<(), Error> {
         check_range(file, "sim.dt_s", self.dt_s, 1e-5, 0.01)?;
         check_range(file, "sim.kp", self.kp, 0.0, 1000.0)?;
         check_range(file, "sim.kd", self.kd, 0.0, 100.0)?;
-        check_range(
-            file,
-            "sim.torque_limit_nm",
-            self.torque_limit_nm,
-            0.0,
-            1000.0,
-        )?;
-        check_range(
-            file,
-            "sim.speed_limit_rad_s",
-            self.speed_limit_rad_s,
-            0.1,
-            1000.0,
-        )?;
+        self.validate_motor(file)?;
         check_range(
             file,
             "sim.solver_iterations",
@@ -349,6 +396,10 @@ pub struct EnvConfig {
     pub f_max_hz: f64,
     /// s in the position modes (rad).
     pub pos_scale_rad: f64,
+    /// q̇_max of Eq. 3, Δq_max = q̇_max·T, in the incremental modes (rad/s). Left out: the
+    /// smallest of `sim.speed_limit_rad_s` (the paper's 10.6 rad/s by default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub increment_speed_rad_s: Option<f64>,
     /// Share of environments on the hills (the rest on flat ground).
     pub hills_fraction: f64,
     /// Environments on hills start uniformly within ±this of the terrain centre (m).
@@ -370,6 +421,7 @@ impl Default for EnvConfig {
             policy_dt_s: 0.01,
             f_max_hz: 4.0,
             pos_scale_rad: 0.5,
+            increment_speed_rad_s: None,
             hills_fraction: 0.5,
             hills_start_spread_m: 5.0,
             command: CommandConfig::default(),
@@ -603,6 +655,13 @@ fn check_interval(file: &str, key: &str, v: [f64; 2], lo: f64, hi: f64) -> Resul
 }
 
 impl Config {
+    /// q̇_max of Eq. 3 (rad/s): `env.increment_speed_rad_s`, or the smallest no-load speed.
+    pub fn increment_speed_rad_s(&self) -> f64 {
+        self.env
+            .increment_speed_rad_s
+            .unwrap_or_else(|| self.sim.speed_limit_rad_s.min())
+    }
+
     /// Reads, parses and checks a TOML file. Unknown keys, bad types and out-of-range
     /// values are refused with the file, the line or key, and the allowed range.
     pub fn load(path: &std::path::Path) -> Result<Config, Error> {
@@ -794,6 +853,9 @@ impl Config {
         }
         check_range(file, "env.f_max_hz", e.f_max_hz, 0.0, 50.0)?;
         check_range(file, "env.pos_scale_rad", e.pos_scale_rad, 0.0, 3.2)?;
+        if let Some(v) = e.increment_speed_rad_s {
+            check_range(file, "env.increment_speed_rad_s", v, 0.1, 1000.0)?;
+        }
         check_range(file, "env.hills_fraction", e.hills_fraction, 0.0, 1.0)?;
         let spread_max = self.sim.terrain.size_m / 2.0;
         check_range(
@@ -962,14 +1024,46 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_per_role_motor_reads_and_a_rated_speed_above_no_load_is_refused() {
+        let c: Config = toml::from_str(
+            "[sim]\ntorque_limit_nm = [18.0, 18.0, 28.0]\nspeed_limit_rad_s = [40.0, 40.0, 25.7]\n\
+             rated_speed_rad_s = [28.5, 28.5, 18.3]\n",
+        )
+        .unwrap();
+        c.validate("m.toml").unwrap();
+        assert_eq!(c.sim.torque_limit_nm.role(2), 28.0);
+        // Eq. 3 takes the slowest role unless the config names q̇_max.
+        assert_eq!(c.increment_speed_rad_s(), 25.7);
+        let mut fixed = c.clone();
+        fixed.env.increment_speed_rad_s = Some(10.6);
+        assert_eq!(fixed.increment_speed_rad_s(), 10.6);
+        let mut bad = c.clone();
+        bad.sim.rated_speed_rad_s = PerRole::Roles([28.5, 28.5, 30.0]);
+        let msg = bad.validate("m.toml").unwrap_err().to_string();
+        assert!(
+            msg.contains("m.toml") && msg.contains("sim.rated_speed_rad_s[2] = 30"),
+            "{msg}"
+        );
+        let mut neg = c;
+        neg.sim.torque_limit_nm = PerRole::All(-1.0);
+        let msg = neg.validate("m.toml").unwrap_err().to_string();
+        assert!(msg.contains("sim.torque_limit_nm = -1"), "{msg}");
+        // A default config writes no rated speed, as before it existed.
+        let text = toml::to_string(&Config::default()).unwrap();
+        assert!(!text.contains("rated_speed") && text.contains("torque_limit_nm = 18.0"));
+    }
+
+    #[test]
     fn defaults_are_valid_and_match_the_spec() {
         let c = SimConfig::default();
         c.validate("default").unwrap();
         assert_eq!(
             (c.dt_s, c.kp, c.kd, c.torque_limit_nm),
-            (0.0005, 78.0, 2.0, 18.0)
+            (0.0005, 78.0, 2.0, PerRole::All(18.0))
         );
-        assert_eq!(c.speed_limit_rad_s, 10.6);
+        assert_eq!(c.speed_limit_rad_s, PerRole::All(10.6));
+        assert_eq!(c.rated_speed_rad_s, PerRole::All(0.0));
+        assert_eq!(Config::default().increment_speed_rad_s(), 10.6);
         let t = &c.terrain;
         assert_eq!(
             (t.roughness, t.frequency_per_m, t.amplitude_m),

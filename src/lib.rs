@@ -9,6 +9,7 @@
 //!
 //! Module map (kept in sync with docs/code-map.md):
 //! - [`config`]: configuration structs, docs/spec.md defaults, range checks;
+//!   [`per_role`]: a value per joint role (ab/ad, hip, knee);
 //!   [`schedule`]: what a config changes over a run (piecewise-linear curves)
 //! - [`robot`]: the robot model, its URDF loader, the bundled robot
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
@@ -50,6 +51,7 @@ pub mod export;
 pub mod files;
 pub mod font;
 pub mod nn;
+pub mod per_role;
 pub mod policy;
 pub mod ppo;
 pub mod report;

@@ -9,6 +9,7 @@ mod run;
 use run::{fails, succeeds};
 
 use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::per_role::PerRole;
 use rhyloc::robot::{self, RobotProfile, Shape, mesh, urdf};
 use rhyloc::scenario::{self, Gait, Scenario};
 
@@ -94,7 +95,10 @@ fn the_a1_profile_sets_its_pose_gains_and_the_urdf_limits() {
     m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
     assert_eq!((cfg.kp, cfg.kd), (20.0, 0.5));
     // Not in the profile: the URDF's <limit effort="33.5" velocity="21">.
-    assert_eq!((cfg.torque_limit_nm, cfg.speed_limit_rad_s), (33.5, 21.0));
+    assert_eq!(
+        (cfg.torque_limit_nm, cfg.speed_limit_rad_s),
+        (PerRole::All(33.5), PerRole::All(21.0))
+    );
     assert!(
         (m.total_mass_kg() - 12.45).abs() < 0.01,
         "{}",
@@ -367,6 +371,11 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
             base.replace("base_height_m = 0.30", "base_height_m = 0.5"),
             "base_height_m",
         ),
+        // Above the URDF's no-load speed of 21 rad/s.
+        (
+            base.replace("kp = 20.0", "kp = 20.0\nrated_speed_rad_s = 25.0"),
+            "actuator.rated_speed_rad_s = 25 must be below the no-load speed 21",
+        ),
         (
             base.replace(
                 &format!("urdf = {:?}", asset("assets/a1_class.urdf")),
@@ -383,6 +392,44 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
         let names_file = e.contains(p.to_str().unwrap()) || e.contains("no/such.urdf");
         assert!(e.contains(want) && names_file, "case {k}: {e}");
     }
+}
+
+/// The A1 with its calf joints' `<limit effort>` set to `calf_efforts` (FR, FL, RR, RL),
+/// and a profile for it in `d`.
+fn a1_with_calf_efforts(d: &Path, calf_efforts: [&str; 4]) -> PathBuf {
+    let calf = r#"lower="-2.696534" upper="-0.916298" effort="33.5""#;
+    let original = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
+    let parts: Vec<&str> = original.split(calf).collect();
+    assert_eq!(parts.len(), 5, "four calf joints");
+    let mut urdf = parts[0].to_string();
+    for (e, rest) in calf_efforts.iter().zip(&parts[1..]) {
+        urdf += &format!(r#"lower="-2.696534" upper="-0.916298" effort="{e}""#);
+        urdf += rest;
+    }
+    std::fs::write(d.join("a1.urdf"), urdf).unwrap();
+    let profile = std::fs::read_to_string(asset("assets/robots/a1_class.toml"))
+        .unwrap()
+        .replace("urdf = \"../a1_class.urdf\"", "urdf = \"a1.urdf\"");
+    std::fs::write(d.join("a1.toml"), profile).unwrap();
+    d.join("a1.toml")
+}
+
+#[test]
+fn urdf_limits_that_differ_by_role_become_per_role_limits() {
+    let d = scratch("a1_per_role");
+    let p = a1_with_calf_efforts(&d, ["44.4"; 4]);
+    let m = robot::load(Some(&p), None).unwrap();
+    let mut cfg = SimConfig::default();
+    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    assert_eq!(cfg.torque_limit_nm, PerRole::Roles([33.5, 33.5, 44.4]));
+    assert_eq!(cfg.speed_limit_rad_s, PerRole::All(21.0));
+    // One leg's calf unlike the others': no per-role value, so the profile must say.
+    let p = a1_with_calf_efforts(&d, ["44.4", "44.4", "40", "44.4"]);
+    let e = fails(&["sim", "--robot", p.to_str().unwrap(), "--seconds", "0.1"]);
+    assert!(
+        e.contains("not one positive value per joint role") && e.contains("RR_calf_joint 40"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -15,6 +15,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::onnx_proto::*;
 use crate::nn::Activation;
+use crate::per_role::PerRole;
 use crate::policy::tensors::to_row_major;
 use crate::policy::{ActScratch, Policy};
 
@@ -100,6 +101,14 @@ fn list(v: &[f32]) -> String {
     v.iter().map(f32::to_string).collect::<Vec<_>>().join(",")
 }
 
+/// One number, or three for the abad, hip and knee roles.
+fn roles(v: &PerRole<f32>) -> String {
+    match v {
+        PerRole::All(x) => x.to_string(),
+        PerRole::Roles(r) => list(r),
+    }
+}
+
 /// The model's metadata: everything [`crate::policy::RuntimeSpec`] holds, each number as its own key and
 /// each rule in words, so that a runtime elsewhere can rebuild the observation and apply
 /// the action from the file alone (`docs/policy.md` says the same at more length).
@@ -170,14 +179,17 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         (
             "actuator",
             "tau = kp * (q_hat - q) - kd * qd, recomputed every physics_dt_s, clamped to \
-             +-torque_limit_nm; in the direction of motion at most \
-             torque_limit_nm * (1 - |qd| / speed_limit_rad_s)"
+             +-torque_limit_nm; in the direction of motion at most torque_limit_nm * \
+             max(0, 1 - max(|qd| - rated_speed_rad_s, 0) / (speed_limit_rad_s - \
+             rated_speed_rad_s)); torque_limit_nm, speed_limit_rad_s and rated_speed_rad_s \
+             are one value for every joint or three, for the abad, hip and knee roles"
                 .into(),
         ),
         ("kp_nm_per_rad", a.kp.to_string()),
         ("kd_nm_s_per_rad", a.kd.to_string()),
-        ("torque_limit_nm", a.torque_limit_nm.to_string()),
-        ("speed_limit_rad_s", a.speed_limit_rad_s.to_string()),
+        ("torque_limit_nm", roles(&a.torque_limit_nm)),
+        ("speed_limit_rad_s", roles(&a.speed_limit_rad_s)),
+        ("rated_speed_rad_s", roles(&a.rated_speed_rad_s)),
         (
             "latency",
             "the sensed terms (lin_vel, ang_vel, gravity, q, qd) were this old: drawn per \

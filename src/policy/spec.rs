@@ -74,7 +74,7 @@ impl RuntimeSpec {
                 mode: e.mode,
                 pos_scale_rad: e.pos_scale_rad as f32,
                 // Eq. 3: Δq_max = q̇_max·T.
-                dq_max_rad: (cfg.sim.speed_limit_rad_s * e.policy_dt_s) as f32,
+                dq_max_rad: (cfg.increment_speed_rad_s() * e.policy_dt_s) as f32,
                 q_ref: model.q_ref_rad().map(|v| v as f32),
                 q_lower: lo.map(|v| v as f32),
                 q_upper: hi.map(|v| v as f32),
@@ -82,12 +82,7 @@ impl RuntimeSpec {
             rg_f_max_hz: e.f_max_hz as f32,
             policy_dt_s: e.policy_dt_s,
             physics_dt_s: cfg.sim.dt_s,
-            actuator: Actuator {
-                kp: cfg.sim.kp as f32,
-                kd: cfg.sim.kd as f32,
-                torque_limit_nm: cfg.sim.torque_limit_nm as f32,
-                speed_limit_rad_s: cfg.sim.speed_limit_rad_s as f32,
-            },
+            actuator: Actuator::from_config(&cfg.sim),
             latency: LatencySpec {
                 trained_ms: if e.randomization.enabled {
                     *lat

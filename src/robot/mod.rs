@@ -56,7 +56,7 @@ pub fn load(
 /// Number of legs.
 pub const NUM_LEGS: usize = 4;
 /// Revolute joints per leg: ab/ad, hip, knee.
-pub const JOINTS_PER_LEG: usize = 3;
+pub const JOINTS_PER_LEG: usize = crate::per_role::NUM_ROLES;
 /// Actuated joints in all.
 pub const NUM_JOINTS: usize = NUM_LEGS * JOINTS_PER_LEG;
 

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel};
 use crate::config::{SimConfig, check_range};
 use crate::error::Error;
+use crate::per_role::PerRole;
 
 /// Where the bundled profile comes from in the source tree (named in messages).
 pub const BUNDLED_PROFILE_NAME: &str = "assets/robots/mini_cheetah.toml";
@@ -73,13 +74,18 @@ pub struct ActuatorSpec {
     pub kp: f64,
     /// PD damping (N·m·s/rad).
     pub kd: f64,
-    /// Peak torque (N·m); left out: the URDF's `<limit effort>`, equal on all 12 joints.
+    /// Peak torque (N·m), one value or one per role (ab/ad, hip, knee); left out: the
+    /// URDF's `<limit effort>`, equal on the four legs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub torque_limit_nm: Option<f64>,
-    /// Speed where the torque in the direction of motion reaches zero (rad/s); left out:
-    /// the URDF's `<limit velocity>`, equal on all 12 joints.
+    pub torque_limit_nm: Option<PerRole<f64>>,
+    /// No-load speed (rad/s), where the torque in the direction of motion reaches zero, one
+    /// value or one per role; left out: the URDF's `<limit velocity>`, equal on the four legs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub speed_limit_rad_s: Option<f64>,
+    pub speed_limit_rad_s: Option<PerRole<f64>>,
+    /// Rated speed (rad/s) up to which the peak torque is available along the motion, one
+    /// value or one per role; left out: 0, the torque falls from stall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rated_speed_rad_s: Option<PerRole<f64>>,
     /// Reflected rotor inertia per role (ab/ad, hip, knee), kg·m²; or give
     /// `rotor_inertia_kgm2` and `gear_ratio`, and it is N²·I.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -222,11 +228,20 @@ impl RobotProfile {
         let a = &self.actuator;
         check_range(file, "actuator.kp", a.kp, 0.0, 1000.0)?;
         check_range(file, "actuator.kd", a.kd, 0.0, 100.0)?;
-        if let Some(t) = a.torque_limit_nm {
-            check_range(file, "actuator.torque_limit_nm", t, 0.01, 1000.0)?;
-        }
-        if let Some(s) = a.speed_limit_rad_s {
-            check_range(file, "actuator.speed_limit_rad_s", s, 0.1, 1000.0)?;
+        let per_role = [
+            ("torque_limit_nm", a.torque_limit_nm, 0.01),
+            ("speed_limit_rad_s", a.speed_limit_rad_s, 0.1),
+            ("rated_speed_rad_s", a.rated_speed_rad_s, 0.0),
+        ];
+        for (key, v, lo) in per_role {
+            let Some(v) = v else { continue };
+            for (r, x) in v.values().iter().enumerate() {
+                let key = match v {
+                    PerRole::All(_) => format!("actuator.{key}"),
+                    PerRole::Roles(_) => format!("actuator.{key}[{r}]"),
+                };
+                check_range(file, &key, *x, lo, 1000.0)?;
+            }
         }
         check_range(file, "actuator.safe_mode_kd", a.safe_mode_kd, 0.0, 100.0)?;
         match (a.armature_kgm2, a.rotor_inertia_kgm2, a.gear_ratio) {
@@ -327,14 +342,21 @@ impl RobotProfile {
         }
     }
 
-    /// Torque and speed limits: the profile's, or the URDF's when equal on every joint.
-    /// `file` names the profile in messages.
-    pub fn limits(&self, model: &RobotModel, file: &str) -> Result<(f64, f64), Error> {
+    /// Peak torque and no-load speed per role: the profile's, or the URDF's when the four
+    /// legs agree on each role. `file` names the profile in messages.
+    pub fn limits(
+        &self,
+        model: &RobotModel,
+        file: &str,
+    ) -> Result<(PerRole<f64>, PerRole<f64>), Error> {
         let from_urdf = |what: &str, key: &str, v: &dyn Fn(usize) -> f64| {
             let vals: Vec<f64> = (0..NUM_JOINTS).map(v).collect();
-            let first = vals[0];
-            if first > 0.0 && first.is_finite() && vals.iter().all(|x| *x == first) {
-                Ok(first)
+            let roles: [f64; JOINTS_PER_LEG] = std::array::from_fn(|r| vals[r]);
+            let usable = (0..NUM_JOINTS).all(|j| {
+                vals[j] == roles[j % JOINTS_PER_LEG] && vals[j] > 0.0 && vals[j].is_finite()
+            });
+            if usable {
+                Ok(PerRole::from_values(roles))
             } else {
                 let per: Vec<String> = (0..NUM_JOINTS)
                     .map(|j| format!("{} {}", model.joint(j).name, vals[j]))
@@ -343,7 +365,8 @@ impl RobotProfile {
                     file: file.into(),
                     msg: format!(
                         "actuator.{key} is not given and the URDF's <limit {what}> is not one \
-                         positive value on all joints ({}); give it in the profile",
+                         positive value per joint role on all four legs ({}); give it in the \
+                         profile",
                         per.join(", ")
                     ),
                 })
@@ -360,6 +383,19 @@ impl RobotProfile {
                 model.joint(j).velocity_rad_s
             })?,
         };
+        let rated = a.rated_speed_rad_s.unwrap_or(PerRole::All(0.0));
+        for r in 0..JOINTS_PER_LEG {
+            if rated.role(r) >= speed.role(r) {
+                return Err(Error::Config {
+                    file: file.into(),
+                    msg: format!(
+                        "actuator.rated_speed_rad_s = {rated} must be below the no-load speed \
+                         {speed} (actuator.speed_limit_rad_s or the URDF's <limit velocity>) \
+                         for every joint role"
+                    ),
+                });
+            }
+        }
         Ok((torque, speed))
     }
 
@@ -375,6 +411,7 @@ impl RobotProfile {
         sim.kd = self.actuator.kd;
         sim.torque_limit_nm = torque;
         sim.speed_limit_rad_s = speed;
+        sim.rated_speed_rad_s = self.actuator.rated_speed_rad_s.unwrap_or(PerRole::All(0.0));
         sim.armature_kgm2 = self.armature_kgm2();
         Ok(())
     }
@@ -400,20 +437,27 @@ impl RobotProfile {
             })?;
             let s = &want.sim;
             let arm = s.armature_kgm2.to_vec();
-            let robot_keys: [(&str, &str, Vec<f64>, &str); 6] = [
+            let roles = |v: &PerRole<f64>| v.values().to_vec();
+            let robot_keys: [(&str, &str, Vec<f64>, &str); 7] = [
                 ("sim", "kp", vec![s.kp], "actuator.kp"),
                 ("sim", "kd", vec![s.kd], "actuator.kd"),
                 (
                     "sim",
                     "torque_limit_nm",
-                    vec![s.torque_limit_nm],
+                    roles(&s.torque_limit_nm),
                     "actuator.torque_limit_nm",
                 ),
                 (
                     "sim",
                     "speed_limit_rad_s",
-                    vec![s.speed_limit_rad_s],
+                    roles(&s.speed_limit_rad_s),
                     "actuator.speed_limit_rad_s",
+                ),
+                (
+                    "sim",
+                    "rated_speed_rad_s",
+                    roles(&s.rated_speed_rad_s),
+                    "actuator.rated_speed_rad_s",
                 ),
                 ("sim", "armature_kgm2", arm, "actuator.armature_kgm2"),
                 (
@@ -430,6 +474,12 @@ impl RobotProfile {
                 let given: Vec<f64> = match v {
                     toml::Value::Array(a) => a.iter().filter_map(toml_f64).collect(),
                     v => toml_f64(v).into_iter().collect(),
+                };
+                // One number for a per-role key stands for all three roles.
+                let given = if given.len() == 1 && value.len() == JOINTS_PER_LEG {
+                    vec![given[0]; JOINTS_PER_LEG]
+                } else {
+                    given
                 };
                 if given != value {
                     return Err(Error::Config {
@@ -548,6 +598,8 @@ mod tests {
         assert_eq!(p.actuator.kd, d.kd);
         assert_eq!(p.actuator.torque_limit_nm, Some(d.torque_limit_nm));
         assert_eq!(p.actuator.speed_limit_rad_s, Some(d.speed_limit_rad_s));
+        assert_eq!(p.actuator.rated_speed_rad_s, None);
+        assert_eq!(d.rated_speed_rad_s, PerRole::All(0.0));
         assert_eq!(p.armature_kgm2(), d.armature_kgm2);
         assert_eq!(
             p.action.pos_scale_rad,

@@ -330,12 +330,7 @@ impl Sim {
 
         let mut sim = Sim {
             world,
-            actuator: Actuator {
-                kp: cfg.kp as f32,
-                kd: cfg.kd as f32,
-                torque_limit_nm: cfg.torque_limit_nm as f32,
-                speed_limit_rad_s: cfg.speed_limit_rad_s as f32,
-            },
+            actuator: Actuator::from_config(cfg),
             motor_strength: [1.0; NUM_JOINTS],
             trunk,
             nominal,
@@ -668,13 +663,14 @@ impl Sim {
             let (q, qd, a) = self.joint_q_qd(j);
             frame.q_rad[j] = q;
             frame.qd_rad_s[j] = qd;
+            let role = j % JOINTS_PER_LEG;
             self.tau[j] = match &self.motor_commands {
                 None => self
                     .actuator
-                    .torque(self.q_target[j], q, qd, self.motor_strength[j]),
+                    .torque(role, self.q_target[j], q, qd, self.motor_strength[j]),
                 Some(c) => self
                     .actuator
-                    .torque_command(&c[j], q, qd, self.motor_strength[j]),
+                    .torque_command(role, &c[j], q, qd, self.motor_strength[j]),
             };
             self.abs_tau_sum[j] += self.tau[j].abs();
             *axis = a;
