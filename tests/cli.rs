@@ -1409,3 +1409,45 @@ fn the_defaults_work_from_an_empty_folder() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn deploy_reports_the_rhythm_before_and_during_a_drag_and_plots_it() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-drag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("rhythm.png");
+    let out = succeeds(&[
+        "deploy",
+        "--sim",
+        "--duration",
+        "4",
+        "--drag",
+        "-20,0@2-3.5",
+        "--plot",
+        png.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for part in ["run", "before_window", "in_window"] {
+        let p = &v["rhythm"][part];
+        let get = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{part}.{k}: {v}"));
+        let share = get("swing_share");
+        assert!(share > 0.0 && share < 1.0, "{part}: {v}");
+        // The shipped policy's f_max is 4 Hz; the mean over all legs is a weighted mean of
+        // the stance legs' and the swing legs' means.
+        let (f, stance, swing) = (get("freq_hz"), get("freq_stance_hz"), get("freq_swing_hz"));
+        assert!(f > 0.0 && f <= 4.0 + 1e-6, "{part}: {v}");
+        assert!(
+            f >= stance.min(swing) - 1e-9 && f <= stance.max(swing) + 1e-9,
+            "{part}: {v}"
+        );
+        let flight = get("flight_share");
+        assert!((0.0..=1.0).contains(&flight), "{part}: {v}");
+    }
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    // Without --drag there are no windows.
+    let out = succeeds(&["deploy", "--sim", "--duration", "1.5", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["rhythm"]["before_window"].is_null() && v["rhythm"]["run"].is_object());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -57,9 +57,14 @@ pub struct Args {
     /// Ground friction coefficient (icy ground: 0.2)
     #[arg(long)]
     pub friction: Option<f64>,
-    /// Sustained force on the base FX,FY@T0-T1 (N, world frame; s), like a rope
+    /// Sustained force on the base FX,FY@T0-T1 (N, world frame; s), like a rope; the
+    /// rhythm before and during it is reported apart
     #[arg(long, allow_hyphen_values = true)]
     pub drag: Option<String>,
+    /// Draw each leg's RG frequency and a gait diagram over time into this PNG (the drag
+    /// window marked)
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
     #[arg(long)]
     pub fault: Vec<String>,
@@ -98,6 +103,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         terrain,
         friction,
         drag,
+        plot,
         fault,
         estimator,
         seed,
@@ -129,6 +135,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             realtime,
             state_source: estimator,
             marked_window_s: drag.map(|d| [d.from_s, d.to_s]),
+            plot,
             operator: None,
             live_addr: live,
         },
@@ -147,10 +154,14 @@ pub fn run(args: Args) -> Result<(), Error> {
     };
     let model = load_robot(&robot)?;
     let mut opts = opts;
-    let policy = match &opts.policy {
-        Some(p) => rhyloc::policy::Policy::load(p)?,
-        None => rhyloc::bundled::policy()?,
+    let (policy, name) = match &opts.policy {
+        Some(p) => (rhyloc::policy::Policy::load(p)?, p.display().to_string()),
+        None => (
+            rhyloc::bundled::policy()?,
+            rhyloc::bundled::POLICY_NAME.to_string(),
+        ),
     };
+    let trained = policy.trained_commands();
     if !teleop {
         let commands: Vec<(f64, [f32; 3])> = opts
             .run
@@ -163,8 +174,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
     }
     let keys = if teleop {
-        let c = &policy.config.env.command;
-        let ranges = [c.vx, c.vy, c.wz].map(|r| r.map(|v| v as f32));
+        // The keys stay inside the commands the policy was trained on.
+        let ranges = trained.map(|r| r.map(|v| v as f32));
         // Start as space leaves it: the trained command nearest to standing.
         let start = ranges.map(|r| 0.0f32.clamp(r[0], r[1]));
         let operator = std::sync::Arc::new(deploy::teleop::LiveCommand::new(start));
@@ -173,7 +184,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     } else {
         None
     };
-    let result = deploy::run_sim(&opts, &model);
+    let result = deploy::simulate(&policy, &name, &opts.run, &opts.world, opts.seed, &model);
     if let Some((operator, thread)) = keys {
         operator.quit();
         let _ = thread.join();

@@ -6,6 +6,7 @@
 //! - [`estimator`]: the linear Kalman filter with RG-phase contacts
 //! - [`log`]: the MCAP log
 //! - [`parse`]: command-line values and schedule files
+//! - [`rhythm_stats`]: the RG in stance and swing, swing and flight shares, `--plot`
 //!
 //! The 100 Hz loop ([`run`]): read → check → estimate → observation → actor mean → rhythm
 //! → q̂ → motor commands → write, with the observation and the action handled by the same
@@ -16,6 +17,7 @@ pub mod estimator;
 pub mod log;
 pub mod mock;
 pub mod parse;
+pub mod rhythm_stats;
 pub mod safety;
 pub mod teleop;
 
@@ -39,6 +41,8 @@ use mock::{MockDriver, MockWorld};
 pub use parse::{
     TimedCommand, command_at, joint_index, parse_command, parse_drag, parse_fault, read_schedule,
 };
+use rhythm_stats::RhythmStats;
+pub use rhythm_stats::{RhythmReport, RhythmShare};
 use safety::{Notice, Safety};
 
 /// Tracking errors are scored from this time on (s), after the start-up transient.
@@ -65,8 +69,10 @@ pub struct LoopOptions {
     pub compare_estimators: bool,
     pub realtime: bool,
     pub state_source: StateSource,
-    /// A time window (s) whose mean RG frequency is reported apart (the drag of a rope).
+    /// A time window (s) whose rhythm is reported apart (the drag of a rope).
     pub marked_window_s: Option<[f64; 2]>,
+    /// Draw the rhythm's trace (RG frequencies, gait diagram) into this PNG (`--plot`).
+    pub plot: Option<PathBuf>,
     /// Commands from an operator (`--teleop`) instead of the schedule; the run ends early
     /// when the operator quits.
     pub operator: Option<std::sync::Arc<teleop::LiveCommand>>,
@@ -87,6 +93,7 @@ impl LoopOptions {
             realtime: false,
             state_source: StateSource::Kalman,
             marked_window_s: None,
+            plot: None,
             operator: None,
             live_addr: None,
         }
@@ -125,9 +132,9 @@ pub struct DeploySummary {
     pub est_err_vx_no_rg_mps: Option<f64>,
     pub mean_est_vx_mps: f64,
     pub mean_est_vx_no_rg_mps: Option<f64>,
-    /// Mean RG frequency over legs and time (Hz), and in the marked window (`--drag`).
-    pub mean_rg_freq_hz: f64,
-    pub mean_rg_freq_dragged_hz: Option<f64>,
+    /// The RG's frequency in stance and swing, the swing share and the flight share, over
+    /// the run, before the marked window (`--drag`) and in it.
+    pub rhythm: RhythmReport,
     pub safe_mode_events: usize,
     pub safe_mode: Vec<SafeModeEvent>,
     pub imu_frames_dropped: u32,
@@ -250,14 +257,22 @@ struct Score {
     err_no_rg: Mean,
     est: Mean,
     est_no_rg: Mean,
-    freq: Mean,
-    freq_marked: Mean,
+    /// The rhythm, for a mode with one.
+    rhythm: Option<RhythmStats>,
     fell: bool,
 }
 
 impl Score {
+    /// Scores with the rhythm's window `marked_window_s`, if the mode `has_rg`.
+    fn new(has_rg: bool, marked_window_s: Option<[f64; 2]>) -> Self {
+        Score {
+            rhythm: has_rg.then(|| RhythmStats::new(marked_window_s)),
+            ..Default::default()
+        }
+    }
+
     /// Scores one period at `t_s`: against the truth at the time of the frame's decision,
-    /// the estimate only while the policy acts, the RG frequency also apart if `marked`.
+    /// the estimate and the rhythm only while the policy acts.
     fn record(
         &mut self,
         t_s: f64,
@@ -265,7 +280,6 @@ impl Score {
         est: &Estimate,
         runtime: &PolicyRuntime,
         acting: bool,
-        marked: bool,
     ) {
         if let Some(tr) = truth {
             self.fell |= tr.trunk_contact;
@@ -290,11 +304,8 @@ impl Score {
                 self.err_no_rg.push((v2.x - v).abs());
             }
         }
-        let f = &runtime.rhythm().freq_hz;
-        let fm = f.iter().map(|&v| v as f64).sum::<f64>() / NUM_LEGS as f64;
-        self.freq.push(fm);
-        if marked {
-            self.freq_marked.push(fm);
+        if let Some(r) = self.rhythm.as_mut() {
+            r.push(t_s, runtime.rhythm(), truth.map(|tr| &tr.foot_contact));
         }
     }
 
@@ -315,8 +326,11 @@ impl Score {
             },
             mean_est_vx_mps: self.est.get(),
             mean_est_vx_no_rg_mps: s.compared.then(|| self.est_no_rg.get()),
-            mean_rg_freq_hz: self.freq.get(),
-            mean_rg_freq_dragged_hz: s.marked.then(|| self.freq_marked.get()),
+            rhythm: self
+                .rhythm
+                .as_ref()
+                .map(RhythmStats::report)
+                .unwrap_or_default(),
             safe_mode_events: s.safe.len(),
             safe_mode: s.safe,
             imu_frames_dropped: s.safety.imu_frames_dropped,
@@ -334,7 +348,6 @@ struct SummaryInputs<'a> {
     start: Option<crate::sim::RobotState>,
     truth_end: Option<(crate::sim::RobotState, f64)>,
     compared: bool,
-    marked: bool,
     safe: Vec<SafeModeEvent>,
     safety: &'a Safety,
 }
@@ -416,6 +429,15 @@ pub fn run<D: Driver>(
             ),
         ));
     }
+    if !spec.mode().has_rg() && opts.plot.is_some() {
+        return Err(Error::invalid(
+            "--plot",
+            format!(
+                "mode {} has no rhythm generator to plot",
+                spec.mode().name()
+            ),
+        ));
+    }
     let truth_source = opts.state_source == StateSource::Truth;
     if truth_source && drv.ground_truth().is_none() {
         return Err(Error::invalid(
@@ -432,7 +454,7 @@ pub fn run<D: Driver>(
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
     let mut safe: Vec<SafeModeEvent> = Vec::new();
-    let mut score = Score::default();
+    let mut score = Score::new(spec.mode().has_rg(), opts.marked_window_s);
     let mut notices = Vec::new();
     let periods = (opts.duration_s / dt).round() as usize;
     let wall0 = Instant::now();
@@ -511,15 +533,7 @@ pub fn run<D: Driver>(
             safe_commands(safe_kd)
         };
         drv.write(&cmds).map_err(driver_err)?;
-        let marked = opts.marked_window_s.is_some_and(|[a, b]| t >= a && t < b);
-        score.record(
-            t,
-            truth.as_ref(),
-            &estimate,
-            &runtime,
-            safe.is_empty(),
-            marked,
-        );
+        score.record(t, truth.as_ref(), &estimate, &runtime, safe.is_empty());
         on_period(&Period {
             t_s: t,
             command,
@@ -541,12 +555,14 @@ pub fn run<D: Driver>(
         }
     }
     let truth_end = drv.ground_truth().map(|g| (g.state(), g.latency_s()));
+    if let (Some(p), Some(r)) = (&opts.plot, &score.rhythm) {
+        r.save_plot(p)?;
+    }
     Ok(score.summary(SummaryInputs {
         duration_s: ran as f64 * dt,
         start,
         truth_end,
         compared: opts.compare_estimators,
-        marked: opts.marked_window_s.is_some(),
         safe,
         safety: &safety,
     }))
@@ -650,6 +666,13 @@ impl crate::report::Report for DeploySummary {
                 .unwrap_or_default(),
             self.fell.map_or("unknown".to_string(), |f| f.to_string())
         );
+        let r = &self.rhythm;
+        if let Some(run) = &r.run {
+            s += &format!("\nrhythm: {run}");
+        }
+        if let (Some(b), Some(w)) = (&r.before_window, &r.in_window) {
+            s += &format!("\nbefore the window: {b}\nin the window: {w}");
+        }
         if let Some(p) = &self.log {
             s += &format!("\nlog: {}", p.display());
         }

@@ -1,0 +1,280 @@
+//! What the rhythm did over a deploy, as the paper's Fig. 7 reads it: each leg's RG
+//! frequency in stance and in swing, the share of time legs spend in swing, and the share of
+//! time no foot touches the ground (flight) — over the whole run, before a marked window
+//! (`--drag`) and inside it — plus the trace `--plot` draws.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::Error;
+use crate::eval::plot::{Panel, Series, save_png};
+use crate::rhythm::Rhythm;
+use crate::robot::{LEG_NAMES, NUM_LEGS};
+
+/// Size of the `--plot` figure (pixels).
+const PLOT_W: u32 = 1400;
+const PLOT_H: u32 = 520;
+/// Height of a leg's swing bar in the gait diagram (rows are 1 apart).
+const SWING_BAR: f64 = 0.8;
+
+/// The rhythm over one stretch of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RhythmShare {
+    /// Mean RG frequency over legs and periods (Hz).
+    pub freq_hz: f64,
+    /// Mean frequency of the legs in swing, φ ∈ [π, 2π) (Hz; NaN if none was).
+    pub freq_swing_hz: f64,
+    /// Mean frequency of the legs in stance, φ ∈ [0, π) (Hz; NaN if none was).
+    pub freq_stance_hz: f64,
+    /// Share of leg-periods in swing (0.5 for a rhythm that spends as long in each half).
+    pub swing_share: f64,
+    /// Share of periods with no foot on the ground by the simulator's contacts; `None`
+    /// on a driver without ground truth.
+    pub flight_share: Option<f64>,
+}
+
+/// Sums over one stretch.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    periods: usize,
+    legs: usize,
+    swing_legs: usize,
+    freq: f64,
+    freq_swing: f64,
+    freq_stance: f64,
+    truth_periods: usize,
+    flight_periods: usize,
+}
+
+impl Sums {
+    fn push(&mut self, rhythm: &Rhythm, feet_down: Option<&[bool; NUM_LEGS]>) {
+        self.periods += 1;
+        for l in 0..NUM_LEGS {
+            let f = rhythm.freq_hz[l] as f64;
+            self.legs += 1;
+            self.freq += f;
+            if rhythm.stance(l) {
+                self.freq_stance += f;
+            } else {
+                self.swing_legs += 1;
+                self.freq_swing += f;
+            }
+        }
+        if let Some(down) = feet_down {
+            self.truth_periods += 1;
+            if down.iter().all(|d| !d) {
+                self.flight_periods += 1;
+            }
+        }
+    }
+
+    fn share(&self) -> Option<RhythmShare> {
+        let ratio = |a: f64, b: usize| if b > 0 { a / b as f64 } else { f64::NAN };
+        let stance_legs = self.legs - self.swing_legs;
+        (self.periods > 0).then(|| RhythmShare {
+            freq_hz: ratio(self.freq, self.legs),
+            freq_swing_hz: ratio(self.freq_swing, self.swing_legs),
+            freq_stance_hz: ratio(self.freq_stance, stance_legs),
+            swing_share: ratio(self.swing_legs as f64, self.legs),
+            flight_share: (self.truth_periods > 0)
+                .then(|| ratio(self.flight_periods as f64, self.truth_periods)),
+        })
+    }
+}
+
+/// One period of the trace: time, each leg's frequency and whether it swings.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    t_s: f64,
+    freq_hz: [f32; NUM_LEGS],
+    swing: [bool; NUM_LEGS],
+}
+
+/// Collects the rhythm of every scored period (see [`RhythmShare`]).
+#[derive(Clone, Debug, Default)]
+pub struct RhythmStats {
+    window_s: Option<[f64; 2]>,
+    all: Sums,
+    before: Sums,
+    marked: Sums,
+    trace: Vec<Sample>,
+}
+
+/// The rhythm over the run, before the marked window and inside it (all absent for a
+/// mode without a rhythm generator).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RhythmReport {
+    pub run: Option<RhythmShare>,
+    /// From the start of scoring to the window's start (`--drag` only).
+    pub before_window: Option<RhythmShare>,
+    /// Inside the window (`--drag` only).
+    pub in_window: Option<RhythmShare>,
+}
+
+impl RhythmStats {
+    /// Stats for a run whose marked window (s) is `window_s`.
+    pub fn new(window_s: Option<[f64; 2]>) -> Self {
+        RhythmStats {
+            window_s,
+            ..Default::default()
+        }
+    }
+
+    /// Adds one period at `t_s` with the rhythm after the action and the true foot
+    /// contacts, if the driver knows them.
+    pub fn push(&mut self, t_s: f64, rhythm: &Rhythm, feet_down: Option<&[bool; NUM_LEGS]>) {
+        self.all.push(rhythm, feet_down);
+        if let Some([a, b]) = self.window_s {
+            if t_s < a {
+                self.before.push(rhythm, feet_down);
+            } else if t_s < b {
+                self.marked.push(rhythm, feet_down);
+            }
+        }
+        self.trace.push(Sample {
+            t_s,
+            freq_hz: rhythm.freq_hz,
+            swing: std::array::from_fn(|l| !rhythm.stance(l)),
+        });
+    }
+
+    pub fn report(&self) -> RhythmReport {
+        let windowed = |s: &Sums| self.window_s.and_then(|_| s.share());
+        RhythmReport {
+            run: self.all.share(),
+            before_window: windowed(&self.before),
+            in_window: windowed(&self.marked),
+        }
+    }
+
+    /// Draws the trace: each leg's RG frequency over time, and a gait diagram (a bar where
+    /// a leg swings), with the marked window's edges.
+    pub fn save_plot(&self, path: &Path) -> Result<(), Error> {
+        let leg_series = |name: &str, y: &dyn Fn(&Sample) -> f64| Series {
+            name: name.into(),
+            points: self.trace.iter().map(|s| (s.t_s, y(s))).collect(),
+            ..Default::default()
+        };
+        let mut freq: Vec<Series> = (0..NUM_LEGS)
+            .map(|l| leg_series(LEG_NAMES[l], &|s| s.freq_hz[l] as f64))
+            .collect();
+        let mut gait: Vec<Series> = (0..NUM_LEGS)
+            .map(|l| {
+                let row = (NUM_LEGS - 1 - l) as f64;
+                leg_series(LEG_NAMES[l], &|s| {
+                    row + if s.swing[l] { SWING_BAR } else { 0.0 }
+                })
+            })
+            .collect();
+        if let Some([a, b]) = self.window_s {
+            let f_top = self
+                .trace
+                .iter()
+                .flat_map(|s| s.freq_hz)
+                .fold(0.0f32, f32::max) as f64;
+            freq.push(window_edges(a, b, 0.0, f_top));
+            gait.push(window_edges(a, b, 0.0, NUM_LEGS as f64));
+        }
+        let panels = [
+            Panel {
+                title: "RG frequency".into(),
+                x_label: "time (s)".into(),
+                y_label: "f (Hz)".into(),
+                series: freq,
+                ..Default::default()
+            },
+            Panel {
+                title: "Swing (raised) per leg, FR at the top".into(),
+                x_label: "time (s)".into(),
+                y_label: "leg".into(),
+                series: gait,
+                ..Default::default()
+            },
+        ];
+        save_png(path, &panels, PLOT_W, PLOT_H)
+    }
+}
+
+/// The window's two edges as one outline from `lo` to `hi`.
+fn window_edges(a: f64, b: f64, lo: f64, hi: f64) -> Series {
+    Series {
+        name: "drag".into(),
+        points: vec![(a, lo), (a, hi), (b, hi), (b, lo)],
+        ..Default::default()
+    }
+}
+
+impl std::fmt::Display for RhythmShare {
+    /// `f 3.66 Hz (stance 3.60, swing 3.72), swing 0.50, flight 0.03`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "f {:.2} Hz (stance {:.2}, swing {:.2}), swing share {:.2}",
+            self.freq_hz, self.freq_stance_hz, self.freq_swing_hz, self.swing_share
+        )?;
+        if let Some(fl) = self.flight_share {
+            write!(f, ", flight share {fl:.3}")?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A phase in swing, φ ∈ [π, 2π).
+    const SWING_PHASE: f32 = std::f32::consts::PI + 0.5;
+
+    fn rhythm(freq: [f32; 4], swing: [bool; 4]) -> Rhythm {
+        Rhythm {
+            phase: swing.map(|s| if s { SWING_PHASE } else { 0.5 }),
+            freq_hz: freq,
+        }
+    }
+
+    #[test]
+    fn frequencies_split_by_stance_and_swing_and_windows_apart() {
+        let mut s = RhythmStats::new(Some([2.0, 3.0]));
+        // Before: a trot at 3 Hz, diagonal pairs, all feet down at one instant.
+        let trot = rhythm([3.0; 4], [true, false, false, true]);
+        s.push(1.0, &trot, Some(&[false, true, true, false]));
+        s.push(1.5, &trot, Some(&[true; 4]));
+        // In the window: swing legs at 5 Hz, stance legs at 2 Hz, three legs swinging, and
+        // a flight phase.
+        let dragged = rhythm([5.0, 5.0, 5.0, 2.0], [true, true, true, false]);
+        s.push(2.5, &dragged, Some(&[false; 4]));
+        // After the window: counted in the run only.
+        s.push(3.5, &trot, Some(&[true; 4]));
+        let r = s.report();
+        let before = r.before_window.unwrap();
+        assert_eq!((before.freq_swing_hz, before.freq_stance_hz), (3.0, 3.0));
+        assert_eq!(before.swing_share, 0.5);
+        assert_eq!(before.flight_share, Some(0.0));
+        let w = r.in_window.unwrap();
+        assert_eq!((w.freq_swing_hz, w.freq_stance_hz), (5.0, 2.0));
+        assert_eq!(w.swing_share, 0.75);
+        assert_eq!(w.freq_hz, 17.0 / 4.0);
+        assert_eq!(w.flight_share, Some(1.0));
+        let run = r.run.unwrap();
+        // 4 periods × 4 legs: 2 + 2 + 3 + 2 = 9 swinging.
+        assert_eq!(run.swing_share, 9.0 / 16.0);
+        assert_eq!(run.flight_share, Some(0.25));
+        assert_eq!(run.freq_swing_hz, (6.0 * 3.0 + 15.0) / 9.0);
+    }
+
+    #[test]
+    fn without_a_window_or_truth_those_parts_are_absent() {
+        let mut s = RhythmStats::new(None);
+        s.push(1.0, &rhythm([4.0; 4], [false; 4]), None);
+        let r = s.report();
+        assert_eq!(r.before_window, None);
+        assert_eq!(r.in_window, None);
+        let run = r.run.unwrap();
+        assert_eq!(run.flight_share, None);
+        assert_eq!(run.swing_share, 0.0);
+        assert!(run.freq_swing_hz.is_nan());
+        assert_eq!(RhythmStats::new(None).report().run, None);
+    }
+}
