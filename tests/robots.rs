@@ -298,6 +298,81 @@ fn a_mesh_trunk_collides_as_its_hull_and_the_robot_stands() {
     assert!(!r.fell && r.base_height_final_m > 0.25, "{r:?}");
 }
 
+/// The box from `lo` to `hi` as 12 outward triangles.
+fn offset_box(lo: [f64; 3], hi: [f64; 3]) -> Vec<[[f64; 3]; 3]> {
+    let half = [0, 1, 2].map(|k| (hi[k] - lo[k]) / 2.0);
+    box_tris(half)
+        .into_iter()
+        .map(|t| t.map(|p| [0, 1, 2].map(|k| p[k] + (lo[k] + hi[k]) / 2.0)))
+        .collect()
+}
+
+fn decomposing(dir: &Path, links: &[&str]) -> urdf::Options {
+    urdf::Options {
+        dir: Some(dir.to_path_buf()),
+        collision: robot::CollisionSpec {
+            decompose: links.iter().map(|l| l.to_string()).collect(),
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_concave_mesh_trunk_decomposes_into_convex_parts_and_the_robot_stands() {
+    let d = scratch("tray_trunk");
+    // A tray: a 0.4 × 0.12 × 0.05 base and two 0.03 m walls along its sides, 0.05 high.
+    let mut tray = offset_box([-0.2, -0.06, -0.05], [0.2, 0.06, 0.0]);
+    tray.extend(offset_box([-0.2, -0.06, 0.0], [0.2, -0.03, 0.05]));
+    tray.extend(offset_box([-0.2, 0.03, 0.0], [0.2, 0.06, 0.05]));
+    write_binary_stl(&d.join("tray.stl"), &tray);
+    let u = urdf_with_mesh_trunk(&d, "tray.stl");
+    let hulls = |m: &robot::RobotModel| -> Vec<f64> {
+        m.trunk
+            .colliders
+            .iter()
+            .filter_map(|c| match &c.shape {
+                Shape::ConvexHull { hull } => Some(mesh::volume_m3(&hull.triangles())),
+                _ => None,
+            })
+            .collect()
+    };
+    let one = urdf::load(&u).unwrap();
+    assert_eq!(hulls(&one).len(), 1);
+    // The hull fills the groove: 0.4 × 0.12 × 0.1 = 0.0048 m³ against the tray's 0.0036.
+    assert!((hulls(&one)[0] - 0.0048).abs() < 1e-6);
+    let split = urdf::load_with(&u, &decomposing(&d, &["trunk"])).unwrap();
+    let parts = hulls(&split);
+    let vol: f64 = parts.iter().sum();
+    assert!(
+        parts.len() >= 3 && (vol / 0.0036 - 1.0).abs() < 0.1,
+        "{parts:?}"
+    );
+    let sc = Scenario {
+        terrain: TerrainKind::Flat,
+        gait: Gait::Stand,
+        seconds: 2.0,
+        push_newtons: 0.0,
+        drop_height_m: 0.0,
+        seed: 0,
+    };
+    let r = scenario::run(&split, &SimConfig::default(), &sc).unwrap();
+    assert!(!r.fell && r.base_height_final_m > 0.25, "{r:?}");
+    // A link that is not there, and one without a mesh, are named.
+    let e = urdf::load_with(&u, &decomposing(&d, &["tail"]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("collision.decompose") && e.contains("'tail'"),
+        "{e}"
+    );
+    std::fs::write(d.join("plain.urdf"), robot::BUNDLED_URDF).unwrap();
+    let e = urdf::load_with(&d.join("plain.urdf"), &decomposing(&d, &["trunk"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'trunk', which has no collision mesh"), "{e}");
+}
+
 #[test]
 fn mesh_faults_name_the_link_and_the_file() {
     let d = scratch("mesh_faults");
@@ -342,6 +417,44 @@ fn a_continuous_joint_takes_the_profiles_limits() {
     let m = robot::load(Some(&d.join("mc.toml")), None).unwrap();
     let knee = &m.legs[0].joints[2];
     assert_eq!((knee.lower_rad, knee.upper_rad), (0.4, 2.4));
+}
+
+/// The A1 with its calf joints' `<limit effort>` set to `calf_efforts` (FR, FL, RR, RL),
+/// and a profile for it in `d`.
+fn a1_with_calf_efforts(d: &Path, calf_efforts: [&str; 4]) -> PathBuf {
+    let calf = r#"lower="-2.696534" upper="-0.916298" effort="33.5""#;
+    let original = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
+    let parts: Vec<&str> = original.split(calf).collect();
+    assert_eq!(parts.len(), 5, "four calf joints");
+    let mut urdf = parts[0].to_string();
+    for (e, rest) in calf_efforts.iter().zip(&parts[1..]) {
+        urdf += &format!(r#"lower="-2.696534" upper="-0.916298" effort="{e}""#);
+        urdf += rest;
+    }
+    std::fs::write(d.join("a1.urdf"), urdf).unwrap();
+    let profile = std::fs::read_to_string(asset("assets/robots/a1_class.toml"))
+        .unwrap()
+        .replace("urdf = \"../a1_class.urdf\"", "urdf = \"a1.urdf\"");
+    std::fs::write(d.join("a1.toml"), profile).unwrap();
+    d.join("a1.toml")
+}
+
+#[test]
+fn urdf_limits_that_differ_by_role_become_per_role_limits() {
+    let d = scratch("a1_per_role");
+    let p = a1_with_calf_efforts(&d, ["44.4"; 4]);
+    let m = robot::load(Some(&p), None).unwrap();
+    let mut cfg = SimConfig::default();
+    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    assert_eq!(cfg.torque_limit_nm, PerRole::Roles([33.5, 33.5, 44.4]));
+    assert_eq!(cfg.speed_limit_rad_s, PerRole::All(21.0));
+    // One leg's calf unlike the others': no per-role value, so the profile must say.
+    let p = a1_with_calf_efforts(&d, ["44.4", "44.4", "40", "44.4"]);
+    let e = fails(&["sim", "--robot", p.to_str().unwrap(), "--seconds", "0.1"]);
+    assert!(
+        e.contains("not one positive value per joint role") && e.contains("RR_calf_joint 40"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -392,44 +505,6 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
         let names_file = e.contains(p.to_str().unwrap()) || e.contains("no/such.urdf");
         assert!(e.contains(want) && names_file, "case {k}: {e}");
     }
-}
-
-/// The A1 with its calf joints' `<limit effort>` set to `calf_efforts` (FR, FL, RR, RL),
-/// and a profile for it in `d`.
-fn a1_with_calf_efforts(d: &Path, calf_efforts: [&str; 4]) -> PathBuf {
-    let calf = r#"lower="-2.696534" upper="-0.916298" effort="33.5""#;
-    let original = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
-    let parts: Vec<&str> = original.split(calf).collect();
-    assert_eq!(parts.len(), 5, "four calf joints");
-    let mut urdf = parts[0].to_string();
-    for (e, rest) in calf_efforts.iter().zip(&parts[1..]) {
-        urdf += &format!(r#"lower="-2.696534" upper="-0.916298" effort="{e}""#);
-        urdf += rest;
-    }
-    std::fs::write(d.join("a1.urdf"), urdf).unwrap();
-    let profile = std::fs::read_to_string(asset("assets/robots/a1_class.toml"))
-        .unwrap()
-        .replace("urdf = \"../a1_class.urdf\"", "urdf = \"a1.urdf\"");
-    std::fs::write(d.join("a1.toml"), profile).unwrap();
-    d.join("a1.toml")
-}
-
-#[test]
-fn urdf_limits_that_differ_by_role_become_per_role_limits() {
-    let d = scratch("a1_per_role");
-    let p = a1_with_calf_efforts(&d, ["44.4"; 4]);
-    let m = robot::load(Some(&p), None).unwrap();
-    let mut cfg = SimConfig::default();
-    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
-    assert_eq!(cfg.torque_limit_nm, PerRole::Roles([33.5, 33.5, 44.4]));
-    assert_eq!(cfg.speed_limit_rad_s, PerRole::All(21.0));
-    // One leg's calf unlike the others': no per-role value, so the profile must say.
-    let p = a1_with_calf_efforts(&d, ["44.4", "44.4", "40", "44.4"]);
-    let e = fails(&["sim", "--robot", p.to_str().unwrap(), "--seconds", "0.1"]);
-    assert!(
-        e.contains("not one positive value per joint role") && e.contains("RR_calf_joint 40"),
-        "{e}"
-    );
 }
 
 #[test]

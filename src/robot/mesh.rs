@@ -139,13 +139,21 @@ fn read_obj(bytes: &[u8]) -> Result<Triangles, String> {
 /// The convex hull of the triangles' corners (parry's quickhull); an error when the
 /// points span no volume.
 pub fn hull(tris: &Triangles) -> Result<Hull, String> {
+    hull_of(&corners(tris))
+}
+
+/// The triangles' corners as parry points.
+fn corners(tris: &Triangles) -> Vec<rapier3d::parry::math::Vector3> {
     use rapier3d::parry::math::Vector3;
-    let points: Vec<Vector3> = tris
-        .iter()
+    tris.iter()
         .flatten()
         .map(|p| Vector3::new(p[0] as f32, p[1] as f32, p[2] as f32))
-        .collect();
-    let (vertices, faces) = rapier3d::parry::transformation::try_convex_hull(&points)
+        .collect()
+}
+
+/// The convex hull of `points`, checked to have a volume.
+fn hull_of(points: &[rapier3d::parry::math::Vector3]) -> Result<Hull, String> {
+    let (vertices, faces) = rapier3d::parry::transformation::try_convex_hull(points)
         .map_err(|e| format!("no convex hull of its points ({e:?}): the mesh is flat or a line"))?;
     if rapier3d::parry::shape::ConvexPolyhedron::from_convex_mesh(vertices.clone(), &faces)
         .is_none()
@@ -167,6 +175,69 @@ pub fn hull(tris: &Triangles) -> Result<Hull, String> {
         ));
     }
     Ok(h)
+}
+
+/// Voxels along the longest side when a mesh is split into convex parts.
+pub const DECOMPOSITION_RESOLUTION: u32 = 64;
+
+/// A concave mesh as convex parts (parry's V-HACD: voxelised at
+/// [`DECOMPOSITION_RESOLUTION`], split while a part's concavity exceeds parry's default,
+/// each part the hull of the mesh's own triangles inside it), at most `max_parts`. A part
+/// with no volume (a sliver) is dropped; an error when none is left.
+pub fn decompose(tris: &Triangles, max_parts: u32) -> Result<Vec<Hull>, String> {
+    use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
+    let points = corners(tris);
+    let indices: Vec<[u32; 3]> = (0..tris.len() as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    let params = VHACDParameters {
+        resolution: DECOMPOSITION_RESOLUTION,
+        max_convex_hulls: max_parts,
+        ..VHACDParameters::default()
+    };
+    let parts: Vec<Hull> = VHACD::decompose(&params, &points, &indices, true)
+        .compute_exact_convex_hulls(&points, &indices)
+        .into_iter()
+        .filter_map(|(pts, _)| hull_of(&pts).ok())
+        .collect();
+    if parts.is_empty() {
+        return Err(
+            "its convex decomposition has no part with volume: the mesh is flat or a line".into(),
+        );
+    }
+    Ok(merge_to(parts, max_parts.max(1) as usize))
+}
+
+/// Merges parts pairwise, each time the pair whose joint hull adds the least volume, until
+/// at most `max` are left. (parry's V-HACD splits to a depth that can give up to twice
+/// `max_convex_hulls` parts, and leaves the merge to its caller.)
+fn merge_to(mut parts: Vec<Hull>, max: usize) -> Vec<Hull> {
+    let vol = |h: &Hull| volume_m3(&h.triangles());
+    let joint = |a: &Hull, b: &Hull| {
+        let pts: Vec<rapier3d::parry::math::Vector3> = a
+            .points_m
+            .iter()
+            .chain(&b.points_m)
+            .map(|p| rapier3d::parry::math::Vector3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+            .collect();
+        hull_of(&pts).expect("the hull of two hulls with volume has volume")
+    };
+    while parts.len() > max {
+        let mut best: Option<(f64, usize, usize, Hull)> = None;
+        for i in 0..parts.len() {
+            for j in i + 1..parts.len() {
+                let h = joint(&parts[i], &parts[j]);
+                let added = vol(&h) - vol(&parts[i]) - vol(&parts[j]);
+                if best.as_ref().is_none_or(|b| added < b.0) {
+                    best = Some((added, i, j, h));
+                }
+            }
+        }
+        let (_, i, j, h) = best.expect("two parts or more");
+        parts.swap_remove(j);
+        parts[i] = h;
+    }
+    parts
 }
 
 impl Hull {
@@ -249,6 +320,66 @@ mod tests {
         assert_eq!(h.points_m.len(), 8);
         let v = volume_m3(&h.triangles());
         assert!((v / 0.048 - 1.0).abs() < 1e-5, "{v}");
+    }
+
+    /// The box from `lo` to `hi` as 12 outward triangles.
+    fn offset_box(lo: [f64; 3], hi: [f64; 3]) -> Triangles {
+        let half = [0, 1, 2].map(|k| (hi[k] - lo[k]) / 2.0);
+        box_tris(half)
+            .into_iter()
+            .map(|t| t.map(|p| [0, 1, 2].map(|k| p[k] + (lo[k] + hi[k]) / 2.0)))
+            .collect()
+    }
+
+    /// Inside a hull (every face's outward normal sees the point behind it).
+    fn contains(h: &Hull, p: [f64; 3]) -> bool {
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        h.triangles().iter().all(|[a, b, c]| {
+            let (u, v, w) = (sub(*b, *a), sub(*c, *a), sub(p, *a));
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            n[0] * w[0] + n[1] * w[1] + n[2] * w[2] <= 0.0
+        })
+    }
+
+    #[test]
+    fn a_u_shaped_mesh_splits_into_parts_that_leave_its_notch_empty() {
+        // A base 0.2 × 0.1 × 0.04 and two uprights 0.04 × 0.1 × 0.16: 0.00208 m³, against
+        // 0.004 m³ for its hull, whose inside includes the notch between the uprights.
+        let mut u = offset_box([-0.1, -0.05, -0.1], [0.1, 0.05, -0.06]);
+        u.extend(offset_box([-0.1, -0.05, -0.06], [-0.06, 0.05, 0.1]));
+        u.extend(offset_box([0.06, -0.05, -0.06], [0.1, 0.05, 0.1]));
+        assert!((volume_m3(&u) - 0.00208).abs() < 1e-12);
+        let notch = [0.0, 0.0, 0.05];
+        assert!(contains(&hull(&u).unwrap(), notch));
+        let parts = decompose(&u, 16).unwrap();
+        assert!(parts.len() >= 3, "{} parts", parts.len());
+        assert!(
+            parts.iter().all(|h| !contains(h, notch)),
+            "a part fills the notch"
+        );
+        let vol: f64 = parts.iter().map(|h| volume_m3(&h.triangles())).sum();
+        assert!((vol / 0.00208 - 1.0).abs() < 0.1, "{vol}");
+        // Together the parts reach the mesh's bounds, and no further.
+        let all: Triangles = parts.iter().flat_map(Hull::triangles).collect();
+        let ((lo, hi), (ulo, uhi)) = (bounds_m(&all), bounds_m(&u));
+        for k in 0..3 {
+            assert!(
+                (lo[k] - ulo[k]).abs() < 2e-3 && (hi[k] - uhi[k]).abs() < 2e-3,
+                "{lo:?} {hi:?}"
+            );
+        }
+        // At most the parts asked for: two parts merge into the hull of the whole U, or of
+        // an upright with the base and the other upright.
+        let two = decompose(&u, 2).unwrap();
+        assert_eq!(two.len(), 2);
+        let one = decompose(&u, 1).unwrap();
+        assert_eq!(one.len(), 1);
+        let v1 = volume_m3(&one[0].triangles());
+        assert!((v1 / 0.004 - 1.0).abs() < 0.01, "{v1}");
     }
 
     #[test]

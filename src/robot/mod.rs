@@ -11,7 +11,7 @@ pub mod urdf;
 use std::path::Path;
 use std::sync::Arc;
 
-pub use profile::RobotProfile;
+pub use profile::{CollisionSpec, RobotProfile};
 
 /// Where the bundled Mini Cheetah URDF comes from in the source tree (named in messages).
 pub const BUNDLED_URDF_NAME: &str = "assets/mini_cheetah.urdf";

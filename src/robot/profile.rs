@@ -42,6 +42,8 @@ pub struct RobotProfile {
     pub action: ActionSpec,
     #[serde(default, skip_serializing_if = "FeetSpec::is_default")]
     pub feet: FeetSpec,
+    #[serde(default, skip_serializing_if = "CollisionSpec::is_default")]
+    pub collision: CollisionSpec,
     /// Joint limits by URDF joint name: required for a continuous leg joint, and may
     /// narrow a revolute one's.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -134,6 +136,37 @@ pub struct FeetSpec {
 impl FeetSpec {
     fn is_default(&self) -> bool {
         *self == FeetSpec::default()
+    }
+}
+
+/// How mesh collision geometry is used: as one convex hull (the default, as rapier,
+/// Isaac Gym and PyBullet do), or split into convex parts for the links named here.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionSpec {
+    /// URDF links whose collision meshes are split into convex parts (V-HACD), for a
+    /// concave link one hull would fill in (a U-shaped bracket, a hollow shell).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub decompose: Vec<String>,
+    /// At most this many parts per mesh.
+    pub max_parts: u32,
+}
+
+/// [`CollisionSpec::max_parts`] when the profile leaves it out.
+pub const DEFAULT_MAX_PARTS: u32 = 16;
+
+impl Default for CollisionSpec {
+    fn default() -> Self {
+        CollisionSpec {
+            decompose: Vec::new(),
+            max_parts: DEFAULT_MAX_PARTS,
+        }
+    }
+}
+
+impl CollisionSpec {
+    fn is_default(&self) -> bool {
+        *self == CollisionSpec::default()
     }
 }
 
@@ -284,6 +317,13 @@ impl RobotProfile {
         if let Some(h) = self.base_height_m {
             check_range(file, "base_height_m", h, 0.01, 5.0)?;
         }
+        check_range(
+            file,
+            "collision.max_parts",
+            self.collision.max_parts as f64,
+            1.0,
+            256.0,
+        )?;
         for (name, l) in &self.joints {
             if !(l.lower_rad.is_finite() && l.upper_rad.is_finite() && l.lower_rad < l.upper_rad) {
                 return Err(bad(format!(

@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-use super::profile::{FeetSpec, LimitSpec, RobotProfile};
+use super::profile::{CollisionSpec, FeetSpec, LimitSpec, RobotProfile};
 use super::{
     Body, Collider, Foot, Inertial, Joint, Leg, NUM_LEGS, Origin, RobotModel, Shape, mesh,
 };
@@ -28,6 +28,8 @@ pub struct Options {
     /// Limits by joint name: required for continuous leg joints, and narrowing revolute ones.
     pub joint_limits: BTreeMap<String, LimitSpec>,
     pub feet: FeetSpec,
+    /// Links whose meshes are split into convex parts, and how many at most.
+    pub collision: CollisionSpec,
 }
 
 impl Options {
@@ -37,6 +39,7 @@ impl Options {
             dir: Some(urdf_path.parent().unwrap_or(Path::new(".")).to_path_buf()),
             joint_limits: profile.joints.clone(),
             feet: profile.feet.clone(),
+            collision: profile.collision.clone(),
         }
     }
 }
@@ -244,6 +247,29 @@ impl<'a> Builder<'a> {
         })
     }
 
+    /// The shapes one collision element of `link` collides as: one, or the convex parts of
+    /// a mesh on a link the profile decomposes.
+    fn shapes(&self, g: &urdf_rs::Geometry, link: &str) -> Result<Vec<Shape>, Error> {
+        let c = &self.opts.collision;
+        match g {
+            urdf_rs::Geometry::Mesh { filename, scale }
+                if c.decompose.iter().any(|l| l == link) =>
+            {
+                let parts = self
+                    .mesh_triangles(filename, scale.as_ref(), link)
+                    .and_then(|(t, path)| {
+                        mesh::decompose(&t, c.max_parts)
+                            .map_err(|why| self.mesh_err(filename, &path, link, why))
+                    })?;
+                Ok(parts
+                    .into_iter()
+                    .map(|h| Shape::ConvexHull { hull: Arc::new(h) })
+                    .collect())
+            }
+            _ => Ok(vec![self.shape(g, link)?]),
+        }
+    }
+
     fn shape(&self, g: &urdf_rs::Geometry, link: &str) -> Result<Shape, Error> {
         use urdf_rs::Geometry as G;
         let pos = |v: f64, what: &str| -> Result<f64, Error> {
@@ -287,6 +313,17 @@ impl<'a> Builder<'a> {
         scale: Option<&urdf_rs::Vec3>,
         link: &str,
     ) -> Result<mesh::Hull, Error> {
+        let (tris, path) = self.mesh_triangles(filename, scale, link)?;
+        mesh::hull(&tris).map_err(|why| self.mesh_err(filename, &path, link, why))
+    }
+
+    /// The triangles of the mesh `filename` (scaled) of `link`, and where it was read.
+    fn mesh_triangles(
+        &self,
+        filename: &str,
+        scale: Option<&urdf_rs::Vec3>,
+        link: &str,
+    ) -> Result<(mesh::Triangles, PathBuf), Error> {
         let Some(dir) = &self.opts.dir else {
             return Err(self.err(format!(
                 "link '{link}': mesh '{filename}' needs the URDF's folder: load the URDF from a file"
@@ -299,14 +336,38 @@ impl<'a> Builder<'a> {
                 "link '{link}': mesh '{filename}' has scale {scale:?}; every factor must be finite and non-zero"
             )));
         }
-        mesh::read(&path, scale)
-            .and_then(|t| mesh::hull(&t))
-            .map_err(|why| {
-                self.err(format!(
-                    "link '{link}': collision mesh '{filename}' ({}): {why}",
-                    path.display()
-                ))
-            })
+        match mesh::read(&path, scale) {
+            Ok(t) => Ok((t, path)),
+            Err(why) => Err(self.mesh_err(filename, &path, link, why)),
+        }
+    }
+
+    fn mesh_err(&self, filename: &str, path: &Path, link: &str, why: String) -> Error {
+        self.err(format!(
+            "link '{link}': collision mesh '{filename}' ({}): {why}",
+            path.display()
+        ))
+    }
+
+    /// Every link the profile decomposes exists and collides as a mesh.
+    fn check_decompose(&self) -> Result<(), Error> {
+        for name in &self.opts.collision.decompose {
+            let Some(link) = self.links.get(name.as_str()) else {
+                return Err(self.err(format!(
+                    "collision.decompose names link '{name}', which is not defined"
+                )));
+            };
+            let has_mesh = link
+                .collision
+                .iter()
+                .any(|c| matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }));
+            if !has_mesh {
+                return Err(self.err(format!(
+                    "collision.decompose names link '{name}', which has no collision mesh"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Collects `start` and every link hanging below it on fixed joints into one body.
@@ -326,14 +387,15 @@ impl<'a> Builder<'a> {
             self.check_inertial(link)?;
             m.mass.add(&link.inertial, &pose);
             for c in &link.collision {
-                let shape = self.shape(&c.geometry, name)?;
-                m.colliders.push((
-                    Collider {
-                        shape,
-                        origin: origin_of(&(pose * iso(&c.origin))),
-                    },
-                    name,
-                ));
+                for shape in self.shapes(&c.geometry, name)? {
+                    m.colliders.push((
+                        Collider {
+                            shape,
+                            origin: origin_of(&(pose * iso(&c.origin))),
+                        },
+                        name,
+                    ));
+                }
             }
             for j in self.children.get(name).map(Vec::as_slice).unwrap_or(&[]) {
                 let child = self.link(&j.child.link, &j.name)?;
@@ -537,6 +599,7 @@ impl<'a> Builder<'a> {
     }
 
     fn build(&self) -> Result<RobotModel, Error> {
+        self.check_decompose()?;
         let root = self.root.ok_or_else(|| {
             self.err("expected exactly one root link (a link that is no joint's child)".into())
         })?;
