@@ -396,8 +396,9 @@ pub struct EnvConfig {
     pub f_max_hz: f64,
     /// s in the position modes (rad).
     pub pos_scale_rad: f64,
-    /// q̇_max of Eq. 3, Δq_max = q̇_max·T, in the incremental modes (rad/s). Left out: the
-    /// smallest of `sim.speed_limit_rad_s` (the paper's 10.6 rad/s by default).
+    /// q̇_max of Eq. 3, Δq_max = q̇_max·T, in the incremental modes (rad/s); the robot
+    /// profile's `action.increment_speed_rad_s`. Left out: the smallest of
+    /// `sim.speed_limit_rad_s` (the paper's 10.6 rad/s by default).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub increment_speed_rad_s: Option<f64>,
     /// Share of environments on the hills (the rest on flat ground).

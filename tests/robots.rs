@@ -286,6 +286,11 @@ fn a_mesh_trunk_collides_as_its_hull_and_the_robot_stands() {
         })
         .expect("the trunk's collider is a hull");
     assert_eq!(hull.points_m.len(), 8);
+    stands_two_seconds(&m);
+}
+
+/// `m` stands 2 s on flat ground without falling, its trunk above 0.25 m.
+fn stands_two_seconds(m: &robot::RobotModel) {
     let sc = Scenario {
         terrain: TerrainKind::Flat,
         gait: Gait::Stand,
@@ -294,7 +299,7 @@ fn a_mesh_trunk_collides_as_its_hull_and_the_robot_stands() {
         drop_height_m: 0.0,
         seed: 0,
     };
-    let r = scenario::run(&m, &SimConfig::default(), &sc).unwrap();
+    let r = scenario::run(m, &SimConfig::default(), &sc).unwrap();
     assert!(!r.fell && r.base_height_final_m > 0.25, "{r:?}");
 }
 
@@ -348,16 +353,7 @@ fn a_concave_mesh_trunk_decomposes_into_convex_parts_and_the_robot_stands() {
         parts.len() >= 3 && (vol / 0.0036 - 1.0).abs() < 0.1,
         "{parts:?}"
     );
-    let sc = Scenario {
-        terrain: TerrainKind::Flat,
-        gait: Gait::Stand,
-        seconds: 2.0,
-        push_newtons: 0.0,
-        drop_height_m: 0.0,
-        seed: 0,
-    };
-    let r = scenario::run(&split, &SimConfig::default(), &sc).unwrap();
-    assert!(!r.fell && r.base_height_final_m > 0.25, "{r:?}");
+    stands_two_seconds(&split);
     // A link that is not there, and one without a mesh, are named.
     let e = urdf::load_with(&u, &decomposing(&d, &["tail"]))
         .unwrap_err()

@@ -111,11 +111,18 @@ fn default_safe_mode_kd() -> f64 {
 pub struct ActionSpec {
     /// POS and RHY+POS: q̂ = q_ref + scale·a (rad).
     pub pos_scale_rad: f64,
+    /// INC and RHY+INC: q̇_max of Eq. 3, Δq_max = q̇_max·T (rad/s); left out: the slowest
+    /// role's no-load speed (`actuator.speed_limit_rad_s`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub increment_speed_rad_s: Option<f64>,
 }
 
 impl Default for ActionSpec {
     fn default() -> Self {
-        ActionSpec { pos_scale_rad: 0.5 }
+        ActionSpec {
+            pos_scale_rad: 0.5,
+            increment_speed_rad_s: None,
+        }
     }
 }
 
@@ -304,6 +311,9 @@ impl RobotProfile {
             0.01,
             std::f64::consts::PI,
         )?;
+        if let Some(v) = self.action.increment_speed_rad_s {
+            check_range(file, "action.increment_speed_rad_s", v, 0.1, 1000.0)?;
+        }
         if let Some(r) = self.feet.radius_m {
             check_range(file, "feet.radius_m", r, 0.001, 0.2)?;
             if self.feet.links.is_none() {
@@ -457,7 +467,8 @@ impl RobotProfile {
     }
 
     /// A training config's robot settings (`[sim]` kp, kd, torque_limit_nm,
-    /// speed_limit_rad_s, armature_kgm2 and `[env]` pos_scale_rad) set to the profile's.
+    /// speed_limit_rad_s, rated_speed_rad_s, armature_kgm2 and `[env]` pos_scale_rad,
+    /// increment_speed_rad_s) set to the profile's.
     /// `config_text` is the config file as written (`config_file` names it): a key it sets
     /// to another value than the profile's is refused, so one number has one home.
     pub fn apply_config(
@@ -470,6 +481,7 @@ impl RobotProfile {
         let mut want = cfg.clone();
         self.apply_sim(&mut want.sim, model, &model.source)?;
         want.env.pos_scale_rad = self.action.pos_scale_rad;
+        want.env.increment_speed_rad_s = self.action.increment_speed_rad_s;
         if let Some(text) = config_text {
             let raw: toml::Table = toml::from_str(text).map_err(|e| Error::Config {
                 file: config_file.into(),
@@ -478,7 +490,7 @@ impl RobotProfile {
             let s = &want.sim;
             let arm = s.armature_kgm2.to_vec();
             let roles = |v: &PerRole<f64>| v.values().to_vec();
-            let robot_keys: [(&str, &str, Vec<f64>, &str); 7] = [
+            let robot_keys: [(&str, &str, Vec<f64>, &str); 8] = [
                 ("sim", "kp", vec![s.kp], "actuator.kp"),
                 ("sim", "kd", vec![s.kd], "actuator.kd"),
                 (
@@ -505,6 +517,12 @@ impl RobotProfile {
                     "pos_scale_rad",
                     vec![want.env.pos_scale_rad],
                     "action.pos_scale_rad",
+                ),
+                (
+                    "env",
+                    "increment_speed_rad_s",
+                    vec![want.increment_speed_rad_s()],
+                    "action.increment_speed_rad_s",
                 ),
             ];
             for (table, key, value, profile_key) in robot_keys {
@@ -666,6 +684,63 @@ mod tests {
         let q = back.q_ref_rad();
         assert_eq!(&q[6..9], &[0.1, -0.9, 1.7]);
         assert!((back.armature_kgm2()[2] - 63e-6 * 9.33 * 9.33).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_training_config_takes_the_profiles_motor_and_refuses_another() {
+        let model = crate::robot::bundled().unwrap();
+        // The bundled robot with Cheetah-Software's motor and the paper's Eq. 3 speed.
+        let text = BUNDLED_PROFILE
+            .replace(
+                "torque_limit_nm = 18.0",
+                "torque_limit_nm = [18.0, 18.0, 28.0]",
+            )
+            .replace(
+                "speed_limit_rad_s = 10.6",
+                "speed_limit_rad_s = [40.0, 40.0, 25.7]\nrated_speed_rad_s = [28.5, 28.5, 18.3]",
+            )
+            .replace(
+                "pos_scale_rad = 0.5",
+                "pos_scale_rad = 0.5\nincrement_speed_rad_s = 10.6",
+            );
+        let p = RobotProfile::parse(&text, "cs.toml").unwrap();
+        let apply = |p: &RobotProfile, config: &str| {
+            let mut cfg = crate::config::Config::default();
+            p.apply_config(&mut cfg, &model, Some(config), "c.toml")
+                .map(|()| cfg)
+                .map_err(|e| e.to_string())
+        };
+        let cfg = apply(&p, "").unwrap();
+        assert_eq!(cfg.sim.torque_limit_nm, PerRole::Roles([18.0, 18.0, 28.0]));
+        assert_eq!(cfg.sim.rated_speed_rad_s.role(2), 18.3);
+        assert_eq!(cfg.increment_speed_rad_s(), 10.6);
+        let spec = crate::policy::RuntimeSpec::new(&cfg, &model);
+        assert!((spec.joints.dq_max_rad - 0.106).abs() < 1e-7);
+        assert_eq!(spec.actuator.speed_limit_rad_s.role(0), 40.0);
+        // The same values written in the config pass; others are refused by key.
+        apply(&p, "[sim]\ntorque_limit_nm = [18.0, 18.0, 28.0]\n").unwrap();
+        apply(&p, "[env]\nincrement_speed_rad_s = 10.6\n").unwrap();
+        for (config, key) in [
+            ("[sim]\ntorque_limit_nm = 18.0\n", "sim.torque_limit_nm"),
+            ("[sim]\nrated_speed_rad_s = 0.0\n", "sim.rated_speed_rad_s"),
+            (
+                "[env]\nincrement_speed_rad_s = 5.0\n",
+                "env.increment_speed_rad_s",
+            ),
+        ] {
+            let e = apply(&p, config).unwrap_err();
+            assert!(
+                e.contains(key) && e.contains("differs from the robot profile"),
+                "{e}"
+            );
+        }
+        // For the bundled profile one number stands for all three roles, and Eq. 3 takes
+        // its 10.6 rad/s.
+        let bundled = RobotProfile::bundled();
+        apply(&bundled, "[sim]\ntorque_limit_nm = 18\n").unwrap();
+        let cfg = apply(&bundled, "[env]\nincrement_speed_rad_s = 10.6\n").unwrap();
+        assert_eq!(cfg.env.increment_speed_rad_s, None);
+        assert_eq!(cfg.increment_speed_rad_s(), 10.6);
     }
 
     #[test]
