@@ -315,3 +315,45 @@ fn the_shipped_policy_walks_at_1_mps_with_the_estimator_within_0_1() {
     let without = r.est_err_vx_no_rg_mps.unwrap();
     assert!(without > 3.0 * with, "{r:?}");
 }
+
+/// The summary's speed and rhythm, recomputed from the periods the loop reports: only those
+/// from `--score-from` on count, and only while the policy acts for the rhythm.
+#[test]
+fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
+    use rand::SeedableRng;
+    let m = rhyloc::robot::bundled().unwrap();
+    let policy = rhyloc::policy::Policy::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/policies/rhy_inc.safetensors"),
+    )
+    .unwrap();
+    let mut drv =
+        deploy::mock::MockDriver::standing(&m, &policy.config.sim, MockWorld::flat(0)).unwrap();
+    let runtime = rhyloc::policy::PolicyRuntime::new(
+        &policy.spec,
+        &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
+    );
+    let opts = LoopOptions {
+        score_from_s: 2.0,
+        ..LoopOptions::constant([1.0, 0.0, 0.0], 3.0)
+    };
+    let (mut speeds, mut swing, mut legs) = (Vec::new(), 0usize, 0usize);
+    let r = deploy::run(&mut drv, &policy, &m, runtime, &opts, |p| {
+        if p.t_s < 2.0 {
+            return;
+        }
+        speeds.push(p.truth.unwrap().base_lin_vel_body.x as f64);
+        if p.action.is_some() {
+            let rhythm = p.runtime.rhythm();
+            legs += NUM_LEGS;
+            swing += (0..NUM_LEGS).filter(|&l| !rhythm.stance(l)).count();
+        }
+    })
+    .unwrap();
+    assert_eq!(r.score_from_s, 2.0);
+    assert_eq!(speeds.len(), 100, "1 s of periods at 100 Hz");
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    assert!((r.mean_speed_mps.unwrap() - mean).abs() < 1e-12, "{r:?}");
+    let share = r.rhythm.run.unwrap().swing_share;
+    assert!((share - swing as f64 / legs as f64).abs() < 1e-12, "{r:?}");
+}

@@ -65,6 +65,10 @@ pub struct Args {
     /// window marked)
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Score speeds, estimator errors and the rhythm from this time on (s); later for a
+    /// fast command the robot takes long to reach
+    #[arg(long, default_value_t = deploy::SCORE_FROM_S)]
+    pub score_from: f64,
     /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
     #[arg(long)]
     pub fault: Vec<String>,
@@ -104,6 +108,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         friction,
         drag,
         plot,
+        score_from,
         fault,
         estimator,
         seed,
@@ -116,6 +121,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         DEFAULT_DURATION_S
     });
     check_range("--duration", duration, 0.1, 3600.0, " s")?;
+    check_range("--score-from", score_from, 0.0, duration, " s")?;
     let schedule = match schedule {
         Some(p) => deploy::read_schedule(&p)?,
         None => vec![deploy::TimedCommand {
@@ -136,6 +142,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             state_source: estimator,
             marked_window_s: drag.map(|d| [d.from_s, d.to_s]),
             plot,
+            score_from_s: score_from,
             operator: None,
             live_addr: live,
         },

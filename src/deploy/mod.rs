@@ -45,7 +45,8 @@ use rhythm_stats::RhythmStats;
 pub use rhythm_stats::{RhythmReport, RhythmShare};
 use safety::{Notice, Safety};
 
-/// Tracking errors are scored from this time on (s), after the start-up transient.
+/// Speeds, estimator errors and the rhythm are scored from this time on (s) unless
+/// `LoopOptions::score_from_s` says otherwise: after the start-up transient.
 pub const SCORE_FROM_S: f64 = 1.0;
 
 /// Where the policy's velocity and orientation come from.
@@ -73,6 +74,9 @@ pub struct LoopOptions {
     pub marked_window_s: Option<[f64; 2]>,
     /// Draw the rhythm's trace (RG frequencies, gait diagram) into this PNG (`--plot`).
     pub plot: Option<PathBuf>,
+    /// Score from this time on (s; `--score-from`): later for a run that takes long to
+    /// reach its speed.
+    pub score_from_s: f64,
     /// Commands from an operator (`--teleop`) instead of the schedule; the run ends early
     /// when the operator quits.
     pub operator: Option<std::sync::Arc<teleop::LiveCommand>>,
@@ -94,6 +98,7 @@ impl LoopOptions {
             state_source: StateSource::Kalman,
             marked_window_s: None,
             plot: None,
+            score_from_s: SCORE_FROM_S,
             operator: None,
             live_addr: None,
         }
@@ -122,11 +127,13 @@ pub struct SafeModeEvent {
 #[derive(Clone, Debug, Serialize)]
 pub struct DeploySummary {
     pub duration_s: f64,
+    /// Scores start here (s): speeds, estimator errors, the rhythm.
+    pub score_from_s: f64,
     /// Horizontal distance of the true base from its start (m).
     pub distance_m: Option<f64>,
-    /// Mean true forward speed (body x) from 1 s on (m/s).
+    /// Mean true forward speed (body x) from the scoring start (1 s by default) on (m/s).
     pub mean_speed_mps: Option<f64>,
-    /// Mean |v_est − v_true| forward (body x) from 1 s on, outside safe mode.
+    /// Mean |v_est − v_true| forward (body x) from the scoring start on, outside safe mode.
     pub est_err_vx_mps: Option<f64>,
     /// The same for the estimator without RG contacts (`--compare-estimators`).
     pub est_err_vx_no_rg_mps: Option<f64>,
@@ -260,13 +267,17 @@ struct Score {
     /// The rhythm, for a mode with one.
     rhythm: Option<RhythmStats>,
     fell: bool,
+    /// Periods before this time (s) are not scored.
+    from_s: f64,
 }
 
 impl Score {
-    /// Scores with the rhythm's window `marked_window_s`, if the mode `has_rg`.
-    fn new(has_rg: bool, marked_window_s: Option<[f64; 2]>) -> Self {
+    /// Scores from `opts.score_from_s` on, with the rhythm's window `opts.marked_window_s`
+    /// if the mode `has_rg`.
+    fn new(has_rg: bool, opts: &LoopOptions) -> Self {
         Score {
-            rhythm: has_rg.then(|| RhythmStats::new(marked_window_s)),
+            rhythm: has_rg.then(|| RhythmStats::new(opts.marked_window_s)),
+            from_s: opts.score_from_s,
             ..Default::default()
         }
     }
@@ -284,7 +295,7 @@ impl Score {
         if let Some(tr) = truth {
             self.fell |= tr.trunk_contact;
         }
-        if t_s < SCORE_FROM_S {
+        if t_s < self.from_s {
             return;
         }
         let vx_true = truth.map(|tr| tr.base_lin_vel_body.x as f64);
@@ -304,7 +315,8 @@ impl Score {
                 self.err_no_rg.push((v2.x - v).abs());
             }
         }
-        if let Some(r) = self.rhythm.as_mut() {
+        // A fallen robot has no gait: its feet off the ground are not a flight phase.
+        if let Some(r) = self.rhythm.as_mut().filter(|_| !self.fell) {
             r.push(t_s, runtime.rhythm(), truth.map(|tr| &tr.foot_contact));
         }
     }
@@ -313,6 +325,7 @@ impl Score {
         let with_truth = |m: &Mean| s.truth_end.as_ref().map(|_| m.get());
         DeploySummary {
             duration_s: s.duration_s,
+            score_from_s: self.from_s,
             distance_m: s.start.zip(s.truth_end.as_ref()).map(|(a, (b, _))| {
                 let d = b.base_pos_world_m - a.base_pos_world_m;
                 (d.x as f64).hypot(d.y as f64)
@@ -454,7 +467,7 @@ pub fn run<D: Driver>(
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
     let mut safe: Vec<SafeModeEvent> = Vec::new();
-    let mut score = Score::new(spec.mode().has_rg(), opts.marked_window_s);
+    let mut score = Score::new(spec.mode().has_rg(), opts);
     let mut notices = Vec::new();
     let periods = (opts.duration_s / dt).round() as usize;
     let wall0 = Instant::now();

@@ -1,7 +1,8 @@
 //! What the rhythm did over a deploy, as the paper's Fig. 7 reads it: each leg's RG
 //! frequency in stance and in swing, the share of time legs spend in swing, and the share of
 //! time no foot touches the ground (flight) — over the whole run, before a marked window
-//! (`--drag`) and inside it — plus the trace `--plot` draws.
+//! (`--drag`) and inside it — plus the trace `--plot` draws. The loop stops adding periods
+//! once the robot has fallen.
 
 use std::path::Path;
 
