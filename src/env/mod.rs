@@ -137,6 +137,11 @@ impl Env {
         self.sim.set_terrain(terrain);
     }
 
+    /// The actuator model (after a restore: snapshots hold only part of it).
+    pub fn set_actuator(&mut self, actuator: crate::sim::Actuator) {
+        self.sim.set_actuator(actuator);
+    }
+
     pub fn rhythm(&self) -> &Rhythm {
         self.runtime.rhythm()
     }

@@ -117,11 +117,40 @@ struct NominalBody {
     inertial: robot::Inertial,
 }
 
+/// The actuator in a snapshot as snapshots held it before per-role limits existed: kp, kd,
+/// one peak torque and one no-load speed (bincode has no tags to tell layouts apart), so
+/// the environments in older checkpoints still restore.
+mod actuator_snapshot {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::Actuator;
+    use crate::per_role::PerRole;
+
+    pub fn serialize<S: Serializer>(a: &Actuator, s: S) -> Result<S::Ok, S::Error> {
+        let (t, v) = (a.torque_limit_nm.role(0), a.speed_limit_rad_s.role(0));
+        (a.kp, a.kd, t, v).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Actuator, D::Error> {
+        let (kp, kd, t, v) = <(f32, f32, f32, f32)>::deserialize(d)?;
+        Ok(Actuator {
+            kp,
+            kd,
+            torque_limit_nm: PerRole::All(t),
+            speed_limit_rad_s: PerRole::All(v),
+            rated_speed_rad_s: PerRole::All(0.0),
+        })
+    }
+}
+
 /// One robot, its ground and its actuators in a rapier world. Serialisable as a snapshot
 /// (everything but the terrain, which [`Sim::from_snapshot`] takes back).
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct Sim {
     world: PhysicsWorld,
+    /// Snapshots keep the layout they had before per-role limits (see
+    /// `actuator_snapshot`); [`Sim::set_actuator`] puts the configured one back.
+    #[serde(with = "actuator_snapshot")]
     actuator: Actuator,
     /// Motor-strength scale per joint (Table I).
     motor_strength: [f32; NUM_JOINTS],
@@ -513,7 +542,15 @@ impl Sim {
         bincode::serialize(self).expect("a simulator serialises")
     }
 
-    /// Rebuilds a simulator from [`Sim::snapshot`] bytes and its terrain.
+    /// Sets the actuator model (after [`Sim::from_snapshot`], whose snapshot holds only kp,
+    /// kd and the ab/ad role's limits).
+    pub fn set_actuator(&mut self, actuator: Actuator) {
+        self.actuator = actuator;
+    }
+
+    /// Rebuilds a simulator from [`Sim::snapshot`] bytes and its terrain. The actuator comes
+    /// back with kp, kd and the ab/ad role's peak torque and no-load speed only: restore a
+    /// per-role or rated-speed motor with [`Sim::set_actuator`] (`VecEnv::restore` does).
     pub fn from_snapshot(bytes: &[u8], terrain: Terrain) -> Result<Sim, String> {
         let mut sim: Sim = bincode::deserialize(bytes).map_err(|e| e.to_string())?;
         sim.terrain = terrain;
