@@ -67,8 +67,9 @@ pub struct Args {
     pub plot: Option<PathBuf>,
     /// Score speeds, estimator errors and the rhythm from this time on (s); later for a
     /// fast command the robot takes long to reach
-    #[arg(long, default_value_t = deploy::SCORE_FROM_S)]
-    pub score_from: f64,
+    /// [default: 1]
+    #[arg(long)]
+    pub score_from: Option<f64>,
     /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
     #[arg(long)]
     pub fault: Vec<String>,
@@ -121,7 +122,10 @@ pub fn run(args: Args) -> Result<(), Error> {
         DEFAULT_DURATION_S
     });
     check_range("--duration", duration, 0.1, 3600.0, " s")?;
-    check_range("--score-from", score_from, 0.0, duration, " s")?;
+    if let Some(s) = score_from {
+        check_range("--score-from", s, 0.0, duration, " s")?;
+    }
+    let score_from = score_from.unwrap_or(deploy::SCORE_FROM_S);
     let schedule = match schedule {
         Some(p) => deploy::read_schedule(&p)?,
         None => vec![deploy::TimedCommand {
