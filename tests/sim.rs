@@ -337,3 +337,30 @@ fn a_snapshot_continues_bit_for_bit() {
         assert_eq!(a.snapshot(), b.snapshot(), "{kind:?}");
     }
 }
+
+/// Snapshots keep the actuator layout of older checkpoints (kp, kd, one torque and one
+/// speed); restoring environments puts a per-role, rated-speed motor back from the config.
+#[test]
+fn restored_environments_keep_a_per_role_motor() {
+    use rhyloc::config::Config;
+    use rhyloc::env::vec_env::VecEnv;
+    use rhyloc::per_role::PerRole;
+    use rhyloc::sim::Actuator;
+    let m = robot::bundled().unwrap();
+    let mut cfg = Config::default();
+    (cfg.env.num_envs, cfg.env.threads) = (2, 1);
+    cfg.sim.torque_limit_nm = PerRole::Roles([18.0, 18.0, 28.0]);
+    cfg.sim.speed_limit_rad_s = PerRole::Roles([40.0, 40.0, 25.7]);
+    cfg.sim.rated_speed_rad_s = PerRole::Roles([28.5, 28.5, 18.3]);
+    let v = VecEnv::new(&cfg, &m);
+    let want = Actuator::from_config(&cfg.sim);
+    assert_eq!(*v.env(1).sim().actuator(), want);
+    let bytes = v.snapshot();
+    // The bare snapshot holds the ab/ad role's limits only.
+    let bare = Sim::from_snapshot(&v.env(0).sim().snapshot(), Terrain::Flat).unwrap();
+    assert_eq!(bare.actuator().torque_limit_nm, PerRole::All(18.0));
+    let r = VecEnv::restore(&cfg, &m, &bytes).unwrap();
+    for i in 0..2 {
+        assert_eq!(*r.env(i).sim().actuator(), want);
+    }
+}

@@ -542,6 +542,11 @@ impl Sim {
         bincode::serialize(self).expect("a simulator serialises")
     }
 
+    /// The actuator model the PD torques are limited by.
+    pub fn actuator(&self) -> &Actuator {
+        &self.actuator
+    }
+
     /// Sets the actuator model (after [`Sim::from_snapshot`], whose snapshot holds only kp,
     /// kd and the ab/ad role's limits).
     pub fn set_actuator(&mut self, actuator: Actuator) {
