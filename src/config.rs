@@ -253,31 +253,27 @@ impl SimConfig {
     /// The torque–speed curve of each role: peak, rated and no-load speed in range, and
     /// the rated speed below the no-load speed.
     fn validate_motor(&self, file: &str) -> Result<(), Error> {
-        let key = |name: &str, r: usize, v: &PerRole<f64>| match v {
-            PerRole::All(_) => format!("sim.{name}"),
-            PerRole::Roles(_) => format!("sim.{name}[{r}]"),
-        };
         for r in 0..crate::per_role::NUM_ROLES {
             let torque = self.torque_limit_nm.role(r);
             let no_load = self.speed_limit_rad_s.role(r);
             let rated = self.rated_speed_rad_s.role(r);
             check_range(
                 file,
-                &key("torque_limit_nm", r, &self.torque_limit_nm),
+                &self.torque_limit_nm.key("sim.torque_limit_nm", r),
                 torque,
                 0.0,
                 1000.0,
             )?;
             check_range(
                 file,
-                &key("speed_limit_rad_s", r, &self.speed_limit_rad_s),
+                &self.speed_limit_rad_s.key("sim.speed_limit_rad_s", r),
                 no_load,
                 0.1,
                 1000.0,
             )?;
             check_range(
                 file,
-                &key("rated_speed_rad_s", r, &self.rated_speed_rad_s),
+                &self.rated_speed_rad_s.key("sim.rated_speed_rad_s", r),
                 rated,
                 0.0,
                 1000.0,
@@ -288,8 +284,8 @@ impl SimConfig {
                     msg: format!(
                         "{} = {rated} must be below {} = {no_load}: the torque falls from \
                          the rated speed to zero at the no-load speed",
-                        key("rated_speed_rad_s", r, &self.rated_speed_rad_s),
-                        key("speed_limit_rad_s", r, &self.speed_limit_rad_s)
+                        self.rated_speed_rad_s.key("sim.rated_speed_rad_s", r),
+                        self.speed_limit_rad_s.key("sim.speed_limit_rad_s", r)
                     ),
                 });
             }

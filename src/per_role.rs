@@ -53,6 +53,15 @@ impl<T: Copy> PerRole<T> {
         std::array::from_fn(|r| self.role(r))
     }
 
+    /// The key that names role `r`'s value in a message: `base` for one value for all,
+    /// `base[r]` for three.
+    pub fn key(&self, base: &str, r: usize) -> String {
+        match self {
+            PerRole::All(_) => base.to_string(),
+            PerRole::Roles(_) => format!("{base}[{r}]"),
+        }
+    }
+
     /// The same shape with `f` applied to every value.
     pub fn map<U>(&self, f: impl Fn(T) -> U) -> PerRole<U> {
         match self {

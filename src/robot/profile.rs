@@ -276,11 +276,7 @@ impl RobotProfile {
         for (key, v, lo) in per_role {
             let Some(v) = v else { continue };
             for (r, x) in v.values().iter().enumerate() {
-                let key = match v {
-                    PerRole::All(_) => format!("actuator.{key}"),
-                    PerRole::Roles(_) => format!("actuator.{key}[{r}]"),
-                };
-                check_range(file, &key, *x, lo, 1000.0)?;
+                check_range(file, &v.key(&format!("actuator.{key}"), r), *x, lo, 1000.0)?;
             }
         }
         check_range(file, "actuator.safe_mode_kd", a.safe_mode_kd, 0.0, 100.0)?;
