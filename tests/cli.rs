@@ -957,6 +957,21 @@ fn deploy_refuses_bad_input_in_one_line() {
         &["deploy", "--sim", "--command", "1,0"],
         "--command 1,0: expected three numbers",
     );
+    fails_with(
+        &["deploy", "--sim", "--duration", "2", "--score-from", "5"],
+        "--score-from: must be in [0, 2] s, got 5",
+    );
+    fails_with(
+        &[
+            "deploy",
+            "--sim",
+            "--duration",
+            "0.5",
+            "--plot",
+            "/no/such/dir/r.png",
+        ],
+        "/no/such/dir",
+    );
     fails_with(&["deploy", "--policy", "x"], "--sim");
 }
 
