@@ -70,7 +70,10 @@ fn negative_seconds_is_refused() {
 
 #[test]
 fn a_negative_drop_is_refused() {
-    fails_with(&["sim", "--drop-height", "-0.1"], "--drop-height");
+    fails_with(
+        &["sim", "--drop-height", "-0.1"],
+        "--drop-height: must be in [0, 5] m, got -0.1",
+    );
 }
 
 #[test]

@@ -153,14 +153,15 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
         r.safe_mode.iter().all(|e| !e.reason.contains("IMU")),
         "{r:?}"
     );
-    // A stuck encoder is found within 10 periods of its onset.
+    // A stuck encoder is found once it has read the same for STUCK_ENCODER_PERIODS (10)
+    // periods after its onset reached the loop (sensor latency 16–28 ms): 1.1 to 1.14 s.
     let r = deploy::run_sim(&opts(&p, &["encoder-stuck:FR_knee@1"], 3.0), &m).unwrap();
     let e = r
         .safe_mode
         .iter()
         .find(|e| e.reason.contains("encoder FR_knee stuck"))
         .unwrap_or_else(|| panic!("{r:?}"));
-    assert!(e.t_s >= 1.0 && e.t_s < 1.2, "{e:?}");
+    assert!(e.t_s >= 1.1 - 1e-9 && e.t_s < 1.15, "{e:?}");
     assert_eq!(r.safe_mode_events, 1, "latched: one event");
     // A 100 ms latency spike makes the frames stale: safe mode, said why.
     let r = deploy::run_sim(&opts(&p, &["latency-spike:100@1"], 3.0), &m).unwrap();
@@ -273,11 +274,25 @@ fn bad_deploy_input_is_refused_with_what_is_wrong() {
         ("latency-spike:abc", "'abc' is not a number"),
         ("melt:1", "unknown fault 'melt'"),
         ("imu-drop", "expected KIND:VALUE"),
+        ("imu-drop:0.1@5", "imu-drop takes no @T"),
+        (
+            "encoder-stuck:FR_knee@nan",
+            "time 'nan' must be a finite number of seconds ≥ 0",
+        ),
+        (
+            "latency-spike:50@-1",
+            "time '-1' must be a finite number of seconds ≥ 0",
+        ),
+        ("encoder-stuck:FR_knee@soon", "time 'soon' is not a number"),
     ] {
         let e = deploy::parse_fault(arg).unwrap_err().to_string();
         assert!(e.contains(want) && e.contains(arg), "{arg}: {e}");
     }
-    assert!(deploy::parse_drag("-20,0@2-5").is_ok());
+    let d = deploy::parse_drag("-20,7.5@2-5").unwrap();
+    assert_eq!(
+        (d.force_world_n, d.from_s, d.to_s),
+        ([-20.0, 7.5], 2.0, 5.0)
+    );
     let e = deploy::parse_drag("-20@2-5").unwrap_err().to_string();
     assert!(e.contains("FX,FY@T0-T1"), "{e}");
     assert!(deploy::parse_drag("1,0@5-2").is_err());
@@ -356,4 +371,43 @@ fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
     assert!((r.mean_speed_mps.unwrap() - mean).abs() < 1e-12, "{r:?}");
     let share = r.rhythm.run.unwrap().swing_share;
     assert!((share - swing as f64 / legs as f64).abs() < 1e-12, "{r:?}");
+}
+
+/// The mock's rope pulls: a 20 N drag against the walking direction from 1 s to 3 s slows
+/// the robot while it lasts (world −x, the robot heading +x), and the same run without it
+/// does not slow.
+#[test]
+fn the_mock_drag_pulls_the_robot_back_while_it_lasts() {
+    use rand::SeedableRng;
+    let m = rhyloc::robot::bundled().unwrap();
+    let policy = rhyloc::policy::Policy::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/policies/rhy_inc.safetensors"),
+    )
+    .unwrap();
+    let window_vx = |drag: Option<deploy::mock::Drag>| {
+        let world = MockWorld {
+            drag,
+            ..MockWorld::flat(0)
+        };
+        let mut drv = deploy::mock::MockDriver::standing(&m, &policy.config.sim, world).unwrap();
+        let runtime = rhyloc::policy::PolicyRuntime::new(
+            &policy.spec,
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
+        );
+        let opts = LoopOptions::constant([1.0, 0.0, 0.0], 3.0);
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        deploy::run(&mut drv, &policy, &m, runtime, &opts, |p| {
+            if p.t_s >= 1.5 {
+                sum += p.truth.unwrap().base_lin_vel_world.x as f64;
+                n += 1;
+            }
+        })
+        .unwrap();
+        sum / n as f64
+    };
+    let free = window_vx(None);
+    let pulled = window_vx(Some(deploy::parse_drag("-20,0@1-3").unwrap()));
+    assert!(free > 0.8, "walks at 1 m/s without the rope: {free}");
+    assert!(pulled < free - 0.05, "pulled {pulled} m/s against {free}");
 }

@@ -231,3 +231,25 @@ fn a_zero_length_joint_axis_is_refused() {
         "{e}"
     );
 }
+
+/// A URDF is a tree: a loop of fixed joints (which would merge forever) or a link with two
+/// parents is refused, naming the link and its joints.
+#[test]
+fn a_link_with_two_parent_joints_is_refused() {
+    let fixed = |name: &str, parent: &str, child: &str| {
+        format!(
+            r#"<joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/></joint>"#
+        )
+    };
+    let extra = format!(
+        "<link name=\"a\"/><link name=\"b\"/>{}{}{}</robot>",
+        fixed("trunk_to_a", "trunk", "a"),
+        fixed("a_to_b", "a", "b"),
+        fixed("b_to_a", "b", "a")
+    );
+    let e = err_of(&BUNDLED.replacen("</robot>", &extra, 1));
+    assert!(
+        e.contains("link 'a' is the child of 2 joints [\"b_to_a\", \"trunk_to_a\"]"),
+        "{e}"
+    );
+}

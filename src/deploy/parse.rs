@@ -22,13 +22,15 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
         bad("expected KIND:VALUE (imu-drop:P, encoder-stuck:JOINT, latency-spike:MS)".into())
     })?;
     let (value, at) = match arg.split_once('@') {
-        Some((v, t)) => (
-            v,
-            Some(
-                t.parse::<f64>()
-                    .map_err(|_| bad(format!("time '{t}' is not a number")))?,
-            ),
-        ),
+        Some((v, t)) => match t.parse::<f64>() {
+            Ok(at) if at.is_finite() && at >= 0.0 => (v, Some(at)),
+            Ok(_) => {
+                return Err(bad(format!(
+                    "time '{t}' must be a finite number of seconds ≥ 0"
+                )));
+            }
+            Err(_) => return Err(bad(format!("time '{t}' is not a number"))),
+        },
         None => (arg, None),
     };
     let num = |v: &str| {
@@ -37,6 +39,11 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
     };
     match kind {
         "imu-drop" => {
+            if at.is_some() {
+                return Err(bad(
+                    "imu-drop takes no @T: it drops frames from the start".into()
+                ));
+            }
             let p = num(value)?;
             if !(0.0..=1.0).contains(&p) {
                 return Err(bad(format!("probability must be in [0, 1], got {p}")));

@@ -185,7 +185,7 @@ pub struct LimitSpec {
     pub upper_rad: f64,
 }
 
-/// The scripted trot of `rhyloc sim --scenario trot`.
+/// The scripted trot of `rhyloc sim --gait trot`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GaitSpec {

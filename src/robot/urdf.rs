@@ -232,6 +232,33 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// Every link is the child of at most one joint: a URDF is a tree (a link with two
+    /// parents would be merged twice, and a loop would never end).
+    fn check_one_parent(&self) -> Result<(), Error> {
+        let mut parents: HashMap<&str, Vec<&str>> = HashMap::new();
+        for j in self.children.values().flatten() {
+            parents
+                .entry(j.child.link.as_str())
+                .or_default()
+                .push(j.name.as_str());
+        }
+        let mut twice: Vec<(&str, Vec<&str>)> =
+            parents.into_iter().filter(|(_, js)| js.len() > 1).collect();
+        twice.sort();
+        match twice.first() {
+            None => Ok(()),
+            Some((link, joints)) => {
+                let mut joints = joints.clone();
+                joints.sort();
+                Err(self.err(format!(
+                    "link '{link}' is the child of {} joints {joints:?}; a URDF is a tree, each \
+                     link the child of one joint at most",
+                    joints.len()
+                )))
+            }
+        }
+    }
+
     fn err(&self, msg: String) -> Error {
         Error::Urdf {
             file: self.file.into(),
@@ -600,6 +627,7 @@ impl<'a> Builder<'a> {
 
     fn build(&self) -> Result<RobotModel, Error> {
         self.check_decompose()?;
+        self.check_one_parent()?;
         let root = self.root.ok_or_else(|| {
             self.err("expected exactly one root link (a link that is no joint's child)".into())
         })?;
