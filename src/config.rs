@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::nn::Activation;
 use crate::per_role::PerRole;
 use crate::reward::{NUM_TERMS, TERM_NAMES, TERMS};
+use crate::rhythm::InitialPhases;
 use crate::schedule::Schedule;
 
 /// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
@@ -390,6 +391,10 @@ pub struct EnvConfig {
     pub policy_dt_s: f64,
     /// Largest RG frequency (Hz).
     pub f_max_hz: f64,
+    /// How each episode starts the legs' RG phases: `uniform` (each leg its own, no gait
+    /// built in) or `trot` (the diagonal pairs together, half a cycle apart).
+    #[serde(skip_serializing_if = "InitialPhases::is_uniform")]
+    pub rg_initial_phases: InitialPhases,
     /// s in the position modes (rad).
     pub pos_scale_rad: f64,
     /// q̇_max of Eq. 3, Δq_max = q̇_max·T, in the incremental modes (rad/s); the robot
@@ -403,6 +408,7 @@ pub struct EnvConfig {
     pub hills_start_spread_m: f64,
     pub command: CommandConfig,
     pub push: PushConfig,
+    pub drag: DragConfig,
     pub randomization: RandomizationConfig,
     pub noise: NoiseConfig,
 }
@@ -417,12 +423,14 @@ impl Default for EnvConfig {
             episode_s: 10.0,
             policy_dt_s: 0.01,
             f_max_hz: 4.0,
+            rg_initial_phases: InitialPhases::Uniform,
             pos_scale_rad: 0.5,
             increment_speed_rad_s: None,
             hills_fraction: 0.5,
             hills_start_spread_m: 5.0,
             command: CommandConfig::default(),
             push: PushConfig::default(),
+            drag: DragConfig::default(),
             randomization: RandomizationConfig::default(),
             noise: NoiseConfig::default(),
         }
@@ -469,6 +477,30 @@ impl Default for PushConfig {
             interval_s: 3.0,
             duration_s: 0.2,
             force_n: [20.0, 50.0],
+        }
+    }
+}
+
+/// Sustained pulls on the trunk, as by a rope (off by default: the paper trains with pushes
+/// only). The first starts U(`gap_s`) after an episode's start, each next one U(`gap_s`)
+/// after the last ended; each lasts U(`duration_s`) and pulls with U(`force_n`) newtons in a
+/// horizontal world direction drawn uniformly, on top of any push.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DragConfig {
+    pub enabled: bool,
+    pub gap_s: [f64; 2],
+    pub duration_s: [f64; 2],
+    pub force_n: [f64; 2],
+}
+
+impl Default for DragConfig {
+    fn default() -> Self {
+        DragConfig {
+            enabled: false,
+            gap_s: [1.0, 4.0],
+            duration_s: [1.0, 5.0],
+            force_n: [0.0, 40.0],
         }
     }
 }
@@ -758,6 +790,7 @@ impl Config {
             ("command_vy", &s.command_vy, 0.0, COMMAND_LIMIT),
             ("command_wz", &s.command_wz, 0.0, COMMAND_LIMIT),
             ("push_scale", &s.push_scale, 0.0, 1.0),
+            ("drag_scale", &s.drag_scale, 0.0, 1.0),
             ("noise_scale", &s.noise_scale, 0.0, 1.0),
         ];
         for (key, curve, lo, hi) in curves {
@@ -816,6 +849,9 @@ impl Config {
         symmetric(&mut c.env.command.wz, &s.command_wz);
         if let Some(curve) = &s.push_scale {
             c.env.push.force_n = self.env.push.force_n.map(|f| f * curve.at(x));
+        }
+        if let Some(curve) = &s.drag_scale {
+            c.env.drag.force_n = self.env.drag.force_n.map(|f| f * curve.at(x));
         }
         if let Some(curve) = &s.noise_scale {
             let (k, n, base) = (curve.at(x), &mut c.env.noise, &self.env.noise);
@@ -878,6 +914,9 @@ impl Config {
             e.push.interval_s,
         )?;
         check_interval(file, "env.push.force_n", e.push.force_n, 0.0, 1000.0)?;
+        check_interval(file, "env.drag.gap_s", e.drag.gap_s, 0.0, 3600.0)?;
+        check_interval(file, "env.drag.duration_s", e.drag.duration_s, 0.01, 3600.0)?;
+        check_interval(file, "env.drag.force_n", e.drag.force_n, 0.0, 1000.0)?;
         let r = &e.randomization;
         check_interval(
             file,
@@ -1227,6 +1266,16 @@ mod tests {
                 .contains("schedule.command_vx_max: point 0: value 0.1 is outside 0.3 ..= 10")
         );
         assert!(e("[schedule]\npush_scale = [[0, 1.5]]\n").contains("schedule.push_scale"));
+        // Sustained pulls scale the same way (by hand: 0–40 N at half strength is 0–20 N).
+        let pulls = Config::parse(
+            "[env.drag]\nenabled = true\n[schedule]\ndrag_scale = [[0, 0.0], [2e6, 1.0]]\n",
+            "d.toml",
+        )
+        .unwrap();
+        assert_eq!(pulls.at(1e6).env.drag.force_n, [0.0, 20.0]);
+        assert!(e("[env.drag]\nforce_n = [30, 10]\n").contains("env.drag.force_n"));
+        assert!(e("[env.drag]\nduration_s = [0, 1]\n").contains("env.drag.duration_s[0]"));
+        assert!(e("[env.drag]\nrope = 1\n").contains("rope"));
     }
 
     #[test]

@@ -16,6 +16,26 @@ pub struct Rhythm {
     pub freq_hz: [f32; NUM_LEGS],
 }
 
+/// How an episode (or a deployment) starts the legs' phases. The paper does not say.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialPhases {
+    /// Each leg's phase uniform in [0, 2π): no gait built in.
+    #[default]
+    Uniform,
+    /// A trot: FR and RL at one phase uniform in [0, 2π), FL and RR half a cycle later.
+    Trot,
+}
+
+impl InitialPhases {
+    pub fn is_uniform(&self) -> bool {
+        *self == InitialPhases::Uniform
+    }
+}
+
+/// Legs of each trot pair (diagonals), in leg order FR, FL, RR, RL: FR–RL and FL–RR.
+pub const TROT_HALF_CYCLE: [bool; NUM_LEGS] = [false, true, true, false];
+
 /// φ ∈ [0, π) is stance.
 #[inline]
 pub fn is_stance(phase_rad: f32) -> bool {
@@ -30,6 +50,25 @@ pub fn freq_from_output(o: f32, f_max_hz: f32) -> f32 {
 }
 
 impl Rhythm {
+    /// The initial rhythm: phases as `kind` says, frequencies zero.
+    pub fn initial(kind: InitialPhases, rng: &mut impl Rng) -> Self {
+        match kind {
+            InitialPhases::Uniform => Rhythm::random(rng),
+            InitialPhases::Trot => {
+                let base = rng.random_range(0.0..TAU);
+                let mut r = Rhythm::default();
+                for (p, later) in r.phase.iter_mut().zip(TROT_HALF_CYCLE) {
+                    *p = if later {
+                        (base + PI).rem_euclid(TAU)
+                    } else {
+                        base
+                    };
+                }
+                r
+            }
+        }
+    }
+
     /// Phases uniform in [0, 2π) per leg (no gait baked in), frequencies zero.
     pub fn random(rng: &mut impl Rng) -> Self {
         let mut r = Rhythm::default();
@@ -108,6 +147,32 @@ mod tests {
                 assert!((0.0..TAU).contains(&p), "phase {p} out of [0, 2π)");
             }
         }
+    }
+
+    #[test]
+    fn a_trot_start_puts_the_diagonals_together_half_a_cycle_apart() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut bases = Vec::new();
+        for _ in 0..200 {
+            let r = Rhythm::initial(InitialPhases::Trot, &mut rng);
+            let [fr, fl, rr, rl] = r.phase;
+            assert_eq!(fr, rl, "{r:?}");
+            assert_eq!(fl, rr, "{r:?}");
+            let apart = (fl - fr).rem_euclid(TAU);
+            assert!((apart - PI).abs() < 1e-5, "{r:?}");
+            assert!(r.phase.iter().all(|p| (0.0..TAU).contains(p)), "{r:?}");
+            // Each diagonal pair in stance while the other swings.
+            let s = r.stance_all();
+            assert!(s[0] == s[3] && s[1] == s[2] && s[0] != s[1], "{r:?}");
+            assert_eq!(r.freq_hz, [0.0; 4]);
+            bases.push(fr);
+        }
+        // The pair's phase itself is spread over the cycle.
+        let mean = bases.iter().sum::<f32>() / bases.len() as f32;
+        assert!((mean - PI).abs() < 0.4, "mean phase {mean}");
+        // Uniform: four independent phases (a trot only by chance).
+        let u = Rhythm::initial(InitialPhases::Uniform, &mut rng);
+        assert_ne!(u.phase[0], u.phase[3]);
     }
 
     #[test]

@@ -118,6 +118,9 @@ pub struct Schedule {
     /// Pushes' force as a share of `env.push.force_n` (0: pushes of 0 N).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub push_scale: Option<Curve>,
+    /// Sustained pulls' force as a share of `env.drag.force_n`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drag_scale: Option<Curve>,
     /// Observation noise as a share of `env.noise`'s amplitudes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_scale: Option<Curve>,
@@ -135,6 +138,7 @@ impl Schedule {
             && self.command_vy.is_none()
             && self.command_wz.is_none()
             && self.push_scale.is_none()
+            && self.drag_scale.is_none()
             && self.noise_scale.is_none()
     }
 

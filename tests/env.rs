@@ -439,3 +439,192 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
         names[worst]
     );
 }
+
+/// `env.drag`: pulls follow each other U(gap) apart for U(duration) at U(force) newtons,
+/// horizontal. On ground of friction μ = 0.05 a standing robot pulled by 30 N slides along
+/// the pull as a block would: d = ½ (F/m − μ g) t².
+#[test]
+fn sustained_pulls_follow_their_schedule_and_slide_the_robot() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 1);
+    let mu = 0.05;
+    cfg.env.randomization.friction = [mu, mu]; // randomisation off: the nominal friction
+    cfg.env.drag.enabled = true;
+    cfg.env.drag.gap_s = [0.5, 0.5];
+    cfg.env.drag.duration_s = [1.0, 1.0];
+    cfg.env.drag.force_n = [30.0, 30.0];
+    let p = EnvParams::new(&cfg, &m);
+    let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
+    let start = env.episode_start_s();
+    let first = env.drag();
+    assert!((first.from_s - (start + 0.5)).abs() < 1e-9, "{first:?}");
+    assert!((first.until_s - (start + 1.5)).abs() < 1e-9, "{first:?}");
+    let [fx, fy] = first.force_world_n;
+    assert!(
+        ((fx * fx + fy * fy).sqrt() - 30.0).abs() < 1e-3,
+        "{first:?}"
+    );
+    let a = vec![0.0f32; 16];
+    let xy = |e: &Env| {
+        let p = e.sim().state().base_pos_world_m;
+        [p.x as f64, p.y as f64]
+    };
+    // Standing still until the pull starts at 0.5 s, then 0.7 s of it.
+    for _ in 0..50 {
+        env.step(&p, &a, 1.0);
+    }
+    let before = xy(&env);
+    for _ in 0..70 {
+        env.step(&p, &a, 1.0);
+    }
+    let after = xy(&env);
+    let (ux, uy) = (fx as f64 / 30.0, fy as f64 / 30.0);
+    let (dx, dy) = (after[0] - before[0], after[1] - before[1]);
+    let along = dx * ux + dy * uy;
+    let across = -dx * uy + dy * ux;
+    let mass = env.sim().total_mass_kg() as f64;
+    let want = 0.5 * (30.0 / mass - mu * 9.81) * 0.7 * 0.7;
+    assert!(
+        (along - want).abs() < 0.2 * want && across.abs() < 0.2 * want,
+        "slid {along} m along the pull and {across} across, a block would slide {want}"
+    );
+    // The next pull starts 0.5 s after the first ended (at the policy step that sees it end).
+    for _ in 0..40 {
+        env.step(&p, &a, 1.0);
+    }
+    let second = env.drag();
+    assert!(
+        (second.from_s - (first.until_s + 0.5)).abs() < 0.011,
+        "{second:?}"
+    );
+    assert!(
+        (second.until_s - second.from_s - 1.0).abs() < 1e-9,
+        "{second:?}"
+    );
+    assert_ne!(second.force_world_n, first.force_world_n, "a new direction");
+}
+
+/// A snapshot taken during a pull continues it exactly; one from before pulls existed (the
+/// bytes without the trailing pull list) still restores, with no pull under way.
+#[test]
+fn a_snapshot_keeps_the_pulls_and_older_snapshots_restore() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 2);
+    cfg.env.threads = 1;
+    cfg.env.drag.enabled = true;
+    cfg.env.drag.gap_s = [0.1, 0.3];
+    let mut v = VecEnv::new(&cfg, &m);
+    let a = vec![0.1f32; 2 * 16];
+    for _ in 0..40 {
+        v.step(&a);
+    }
+    let bytes = v.snapshot();
+    let mut r = VecEnv::restore(&cfg, &m, &bytes).unwrap();
+    for i in 0..2 {
+        assert_eq!(r.env(i).drag(), v.env(i).drag());
+    }
+    for _ in 0..60 {
+        assert_eq!(v.step(&a), r.step(&a));
+    }
+    assert_eq!(v.obs(), r.obs());
+    // bincode: a u64 length, then per pull two f32 and two f64.
+    let old = &bytes[..bytes.len() - (8 + 2 * (2 * 4 + 2 * 8))];
+    let o = VecEnv::restore(&cfg, &m, old).unwrap();
+    for i in 0..2 {
+        assert_eq!(o.env(i).drag(), rhyloc::env::DragState::default());
+    }
+}
+
+/// docs/config.md names every key a config can hold: every key of a config with every
+/// optional setting and schedule curve present (written by the config's own serialiser).
+#[test]
+fn the_config_reference_names_every_key() {
+    use rhyloc::per_role::PerRole;
+    use rhyloc::schedule::Curve;
+    let mut c = Config::default();
+    let curve = || Some(Curve(vec![[0.0, 0.5]]));
+    c.env.increment_speed_rad_s = Some(10.0);
+    c.ppo.init_std_rg = Some(0.5);
+    c.ppo.mirror_loss_coef = 0.5;
+    c.sim.rated_speed_rad_s = PerRole::All(5.0);
+    c.curriculum.tracking_gate = 0.5;
+    c.env.rg_initial_phases = rhyloc::rhythm::InitialPhases::Trot;
+    let s = &mut c.schedule;
+    s.start_share = 0.5;
+    (s.k_c, s.entropy_coef, s.learning_rate, s.mirror_loss_coef) =
+        (curve(), curve(), curve(), curve());
+    (s.command_vx_max, s.command_vy, s.command_wz) = (curve(), curve(), curve());
+    (s.push_scale, s.drag_scale, s.noise_scale) = (curve(), curve(), curve());
+    s.reward_weights
+        .insert("foot_slip".into(), Curve(vec![[0.0, -0.1]]));
+    let value: toml::Value = toml::Value::try_from(&c).unwrap();
+    fn keys(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
+        if let toml::Value::Table(t) = v {
+            for (k, child) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                // A table of curves by term name is one key; so is a table's own name.
+                if key == "schedule.reward_weights" || !child.is_table() {
+                    out.push(key);
+                } else {
+                    keys(&key, child, out);
+                }
+            }
+        }
+    }
+    let mut all = Vec::new();
+    keys("", &value, &mut all);
+    assert!(all.len() > 100, "{} keys", all.len());
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/config.md"),
+    )
+    .unwrap();
+    let missing: Vec<&String> = all
+        .iter()
+        .filter(|k| !doc.contains(&format!("`{k}`")))
+        .collect();
+    assert!(missing.is_empty(), "docs/config.md lacks {missing:?}");
+}
+
+/// `env.rg_initial_phases = "trot"`: every episode starts with the diagonal pairs together
+/// and half a cycle apart, and the policy's runtime contract carries the rule to deploy.
+#[test]
+fn a_trot_start_reaches_every_episode_and_the_policy_contract() {
+    use rhyloc::rhythm::InitialPhases;
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 1);
+    cfg.env.rg_initial_phases = InitialPhases::Trot;
+    let cfg = Config::parse(&toml::to_string(&cfg).unwrap(), "written").unwrap();
+    assert_eq!(
+        cfg.env.rg_initial_phases,
+        InitialPhases::Trot,
+        "written and read back"
+    );
+    let p = EnvParams::new(&cfg, &m);
+    assert_eq!(p.spec.rg_initial_phases, InitialPhases::Trot);
+    let mut env = Env::new(&p, &m, &cfg, Terrain::Flat, 0, 0);
+    for _ in 0..3 {
+        let [fr, fl, rr, rl] = env.rhythm().phase;
+        assert!(fr == rl && fl == rr, "{:?}", env.rhythm());
+        let apart = (fl - fr).rem_euclid(std::f32::consts::TAU);
+        assert!(
+            (apart - std::f32::consts::PI).abs() < 1e-5,
+            "{:?}",
+            env.rhythm()
+        );
+        env.reset(&p);
+    }
+    // The default is the paper-neutral uniform start, and is left out of written configs.
+    assert_eq!(
+        Config::default().env.rg_initial_phases,
+        InitialPhases::Uniform
+    );
+    assert!(
+        !toml::to_string(&Config::default())
+            .unwrap()
+            .contains("rg_initial_phases")
+    );
+}

@@ -18,7 +18,7 @@ use rapier3d::math::Vector;
 use crate::action::ActionMode;
 use crate::config::RewardConfig;
 use crate::config::{
-    CommandConfig, Config, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
+    CommandConfig, Config, DragConfig, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
 };
 use crate::policy::obs::ObsState;
 use crate::policy::{PolicyRuntime, RuntimeSpec};
@@ -40,6 +40,7 @@ pub struct EnvParams {
     pub hills_start_spread_m: f32,
     pub command: CommandConfig,
     pub push: PushConfig,
+    pub drag: DragConfig,
     pub randomization: RandomizationConfig,
     pub noise: NoiseConfig,
 }
@@ -58,6 +59,7 @@ impl EnvParams {
             hills_start_spread_m: e.hills_start_spread_m as f32,
             command: e.command.clone(),
             push: e.push.clone(),
+            drag: e.drag.clone(),
             randomization: e.randomization.clone(),
             noise: e.noise.clone(),
         }
@@ -98,6 +100,53 @@ pub struct Env {
     next_push_s: f64,
     episode_start_s: f64,
     pub timing: StepTiming,
+    /// The sustained pull under way or next (`env.drag`): kept apart in snapshots
+    /// ([`vec_env::VecEnv::snapshot`]), so snapshots from before it still restore.
+    #[serde(skip)]
+    drag: DragState,
+}
+
+/// One sustained pull (`env.drag`): a horizontal force (N, world frame) from `from_s` until
+/// `until_s` (simulated time, s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DragState {
+    pub force_world_n: [f32; 2],
+    pub from_s: f64,
+    pub until_s: f64,
+}
+
+impl DragState {
+    /// The pull after one that ended at `after_s`: U(gap) later, for U(duration), of
+    /// U(force) newtons in a uniformly drawn horizontal direction.
+    fn draw(cfg: &DragConfig, after_s: f64, rng: &mut ChaCha8Rng) -> Self {
+        let from_s = after_s + uniform(rng, cfg.gap_s);
+        let until_s = from_s + uniform(rng, cfg.duration_s);
+        let force_n = uniform(rng, cfg.force_n) as f32;
+        let heading_rad = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        DragState {
+            force_world_n: [force_n * heading_rad.cos(), force_n * heading_rad.sin()],
+            from_s,
+            until_s,
+        }
+    }
+
+    /// The force to apply at simulated time `t_s` (zero outside the pull).
+    fn force_at(&self, t_s: f64) -> Vector {
+        if t_s + 1e-9 >= self.from_s && t_s + 1e-9 < self.until_s {
+            Vector::new(self.force_world_n[0], self.force_world_n[1], 0.0)
+        } else {
+            Vector::ZERO
+        }
+    }
+}
+
+/// U(lo, hi), or lo when the range is empty.
+fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
+    if hi > lo {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    }
 }
 
 impl Env {
@@ -123,6 +172,7 @@ impl Env {
             next_push_s: 0.0,
             episode_start_s: 0.0,
             timing: StepTiming::default(),
+            drag: DragState::default(),
         };
         env.reset(p);
         env
@@ -195,6 +245,9 @@ impl Env {
         self.step_in_episode = 0;
         self.episode_start_s = self.sim.time_s();
         self.next_push_s = self.episode_start_s + p.push.interval_s;
+        if p.drag.enabled {
+            self.drag = DragState::draw(&p.drag, self.episode_start_s, &mut self.rng);
+        }
         self.timing.total_ns += t0.elapsed().as_nanos() as u64;
     }
 
@@ -220,16 +273,14 @@ impl Env {
             let s = self.sim.state();
             let lateral = s.base_rot_world * Vector::Y;
             let lateral = Vector::new(lateral.x, lateral.y, 0.0).normalize_or_zero();
-            let [lo, hi] = p.push.force_n;
-            let f = if hi > lo {
-                self.rng.random_range(lo..=hi)
-            } else {
-                lo
-            };
+            let f = uniform(&mut self.rng, p.push.force_n);
             let sign = if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
             self.sim
                 .push(lateral * (sign * f) as f32, p.push.duration_s);
             self.next_push_s += p.push.interval_s;
+        }
+        if p.drag.enabled {
+            self.step_drag(p);
         }
         let t1 = Instant::now();
         self.sim.step_n(p.physics_steps_per_policy_step);
@@ -276,6 +327,25 @@ impl Env {
             terminated,
             timed_out,
         }
+    }
+
+    /// Sets this policy step's sustained pull, drawing the next one once the last has ended.
+    fn step_drag(&mut self, p: &EnvParams) {
+        let t_s = self.sim.time_s();
+        if t_s + 1e-9 >= self.drag.until_s {
+            self.drag = DragState::draw(&p.drag, self.drag.until_s.max(t_s), &mut self.rng);
+        }
+        self.sim.set_steady_force(self.drag.force_at(t_s));
+    }
+
+    /// The sustained pull under way or next.
+    pub fn drag(&self) -> DragState {
+        self.drag
+    }
+
+    /// Puts a restored environment's pull back ([`Env::drag`] of the one snapshotted).
+    pub fn set_drag(&mut self, drag: DragState) {
+        self.drag = drag;
     }
 
     /// Policy steps taken in this episode.

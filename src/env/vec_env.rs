@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use super::{Env, EnvParams, StepResult, StepTiming, on_hills};
+use super::{DragState, Env, EnvParams, StepResult, StepTiming, on_hills};
 use crate::config::{Config, TerrainKind};
 use crate::reward::NUM_TERMS;
 use crate::robot::RobotModel;
@@ -122,6 +122,7 @@ impl VecEnv {
     pub fn set_task(&mut self, env: &crate::config::EnvConfig) {
         self.params.command = env.command.clone();
         self.params.push = env.push.clone();
+        self.params.drag = env.drag.clone();
         self.params.noise = env.noise.clone();
     }
 
@@ -189,15 +190,34 @@ impl VecEnv {
     }
 
     /// The complete state of every environment (bincode): with the same configuration,
-    /// [`VecEnv::restore`] continues exactly where this left off.
+    /// [`VecEnv::restore`] continues exactly where this left off. The environments, their
+    /// observations and k_c come first, each environment's sustained pull after them (a
+    /// later addition: snapshots that end before it restore with no pull under way).
     pub fn snapshot(&self) -> Vec<u8> {
-        bincode::serialize(&(&self.slots, &self.obs, self.k_c)).expect("environments serialise")
+        let mut bytes = bincode::serialize(&(&self.slots, &self.obs, self.k_c))
+            .expect("environments serialise");
+        let drags: Vec<DragState> = self.slots.iter().map(|s| s.env.drag()).collect();
+        bincode::serialize_into(&mut bytes, &drags).expect("pulls serialise");
+        bytes
     }
 
     /// Rebuilds environments from [`VecEnv::snapshot`] bytes taken under `cfg`.
     pub fn restore(cfg: &Config, model: &RobotModel, bytes: &[u8]) -> Result<Self, String> {
+        let mut reader = std::io::Cursor::new(bytes);
         let (mut slots, obs, k_c): (Vec<Slot>, Vec<f32>, f32) =
-            bincode::deserialize(bytes).map_err(|e| e.to_string())?;
+            bincode::deserialize_from(&mut reader).map_err(|e| e.to_string())?;
+        let drags: Vec<DragState> = if (reader.position() as usize) < bytes.len() {
+            bincode::deserialize_from(&mut reader).map_err(|e| e.to_string())?
+        } else {
+            vec![DragState::default(); slots.len()]
+        };
+        if drags.len() != slots.len() {
+            return Err(format!(
+                "the snapshot holds {} environments but {} pulls",
+                slots.len(),
+                drags.len()
+            ));
+        }
         let params = EnvParams::new(cfg, model);
         let n = cfg.env.num_envs;
         let (obs_dim, act_dim) = (params.mode.obs_dim(), params.mode.act_dim());
@@ -219,6 +239,9 @@ impl VecEnv {
                 Terrain::Flat
             });
             s.env.set_actuator(actuator);
+        }
+        for (s, d) in slots.iter_mut().zip(drags) {
+            s.env.set_drag(d);
         }
         Ok(VecEnv {
             params,

@@ -109,6 +109,7 @@ pub fn run_episode_observed(
     c.env.noise.enabled = false;
     c.env.randomization.enabled = false;
     c.env.push.enabled = setup.pushes;
+    c.env.drag.enabled = false; // evaluations push (the paper's protocol), never pull
     c.env.episode_s = setup.episode_s + 1.0;
     c.env.hills_start_spread_m = 0.0;
     c.env.command.vx = [command[0] as f64; 2];

@@ -18,6 +18,7 @@ use crate::nn::Activation;
 use crate::per_role::PerRole;
 use crate::policy::tensors::to_row_major;
 use crate::policy::{ActScratch, Policy};
+use crate::rhythm::InitialPhases;
 
 pub const OPSET: i64 = 17;
 pub const IR_VERSION: i64 = 8;
@@ -112,6 +113,20 @@ fn roles(v: &PerRole<f32>) -> String {
 /// The model's metadata: everything [`crate::policy::RuntimeSpec`] holds, each number as its own key and
 /// each rule in words, so that a runtime elsewhere can rebuild the observation and apply
 /// the action from the file alone (`docs/policy.md` says the same at more length).
+/// The `initial_state` rule for a policy whose RG phases start as `phases`.
+fn initial_state(phases: InitialPhases) -> &'static str {
+    match phases {
+        InitialPhases::Uniform => {
+            "q_hat = q_ref_rad; RG frequencies 0; each leg's phase uniform in [0, 2*pi) \
+             (no gait is built in)"
+        }
+        InitialPhases::Trot => {
+            "q_hat = q_ref_rad; RG frequencies 0; a trot: the phase of FR and RL uniform in \
+             [0, 2*pi), FL and RR pi later (mod 2*pi)"
+        }
+    }
+}
+
 pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
     let spec = &policy.spec;
     let j = &spec.joints;
@@ -162,9 +177,7 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         ),
         (
             "initial_state",
-            "q_hat = q_ref_rad; RG frequencies 0; each leg's phase uniform in [0, 2*pi) \
-             (no gait is built in)"
-                .into(),
+            initial_state(spec.rg_initial_phases).into(),
         ),
         ("rg", rg.into()),
         ("rg_f_max_hz", spec.rg_f_max_hz.to_string()),

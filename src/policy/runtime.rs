@@ -6,8 +6,9 @@
 //! 2. [`PolicyRuntime::apply`]: the action → the rhythm steps first (Eq. 4), then the joint
 //!    targets (Eqs. 2–3, clamped to the joint limits).
 //!
-//! Initial state ([`PolicyRuntime::new`]): q̂ = q_ref, RG frequencies 0, each leg's phase
-//! uniform in [0, 2π) (no gait baked in); without an RG the phases stay 0.
+//! Initial state ([`PolicyRuntime::new`]): q̂ = q_ref, RG frequencies 0, the phases as the
+//! policy's `rg_initial_phases` says (by default each leg's uniform in [0, 2π), no gait
+//! baked in; or a trot); without an RG the phases stay 0.
 
 use rand::Rng;
 
@@ -40,7 +41,7 @@ impl PolicyRuntime {
     pub fn reset(&mut self, spec: &RuntimeSpec, rng: &mut impl Rng) {
         self.q_hat = spec.joints.q_ref;
         self.rhythm = if spec.mode().has_rg() {
-            Rhythm::random(rng)
+            Rhythm::initial(spec.rg_initial_phases, rng)
         } else {
             Rhythm::default()
         };

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::action::{ActionMode, JointCommand};
 use crate::config::Config;
+use crate::rhythm::InitialPhases;
 use crate::robot::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel, RobotProfile};
 use crate::sim::Actuator;
 
@@ -36,6 +37,9 @@ pub struct RuntimeSpec {
     pub joints: JointCommand,
     /// f = f_max · clip((o + 1)/2, 0, 1) for each RG output o (Hz); unused without RG.
     pub rg_f_max_hz: f32,
+    /// How the RG's phases start (policy files from before it: uniform).
+    #[serde(default, skip_serializing_if = "InitialPhases::is_uniform")]
+    pub rg_initial_phases: InitialPhases,
     pub policy_dt_s: f64,
     pub physics_dt_s: f64,
     /// The PD and motor model of training: τ = kp (q̂ − q) − kd q̇, clamped to ±τ_max and
@@ -80,6 +84,7 @@ impl RuntimeSpec {
                 q_upper: hi.map(|v| v as f32),
             },
             rg_f_max_hz: e.f_max_hz as f32,
+            rg_initial_phases: e.rg_initial_phases,
             policy_dt_s: e.policy_dt_s,
             physics_dt_s: cfg.sim.dt_s,
             actuator: Actuator::from_config(&cfg.sim),

@@ -174,6 +174,10 @@ pub struct Sim {
     tau: [f32; NUM_JOINTS],
     push_force_world: Vector,
     push_until_s: f64,
+    /// A force (N, world frame) on the trunk's centre of mass at every step until changed,
+    /// set by its user each policy step (a training pull): not in snapshots.
+    #[serde(skip)]
+    steady_force_world: Vector,
     /// Physics steps since construction; time is steps × dt (no drift from summing).
     steps: u64,
     time_s: f64,
@@ -377,6 +381,7 @@ impl Sim {
             q_upper,
             tau: [0.0; NUM_JOINTS],
             push_force_world: Vector::ZERO,
+            steady_force_world: Vector::ZERO,
             push_until_s: 0.0,
             steps: 0,
             time_s: 0.0,
@@ -424,6 +429,7 @@ impl Sim {
         self.abs_tau_steps = 0;
         self.push_until_s = 0.0;
         self.push_force_world = Vector::ZERO;
+        self.steady_force_world = Vector::ZERO;
         // Refresh contacts for the new placement without advancing time.
         let dt = self.world.integration_parameters.dt;
         self.world.integration_parameters.dt = 0.0;
@@ -665,6 +671,12 @@ impl Sim {
         self.push_until_s = self.time_s + duration_s;
     }
 
+    /// Applies `force_world` (N) at the trunk's centre of mass at every step from now on,
+    /// beside any push, until set again (zero ends it; a reset does too).
+    pub fn set_steady_force(&mut self, force_world: Vector) {
+        self.steady_force_world = force_world;
+    }
+
     pub fn time_s(&self) -> f64 {
         self.time_s
     }
@@ -735,6 +747,9 @@ impl Sim {
         trunk.reset_forces(false);
         if self.time_s < self.push_until_s {
             trunk.add_force(self.push_force_world, false);
+        }
+        if self.steady_force_world != Vector::ZERO {
+            trunk.add_force(self.steady_force_world, false);
         }
         self.world.step();
         self.steps += 1;
