@@ -17,6 +17,22 @@ fn model() -> rhyloc::robot::RobotModel {
     rhyloc::robot::urdf::load(&rhyloc::default_urdf_path()).unwrap()
 }
 
+/// The shipped policy's file.
+fn shipped_path() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/rhy_inc.safetensors")
+}
+
+/// The shipped policy and a fresh runtime for it (RG phases drawn with seed 0).
+fn shipped_with_runtime() -> (rhyloc::policy::Policy, rhyloc::policy::PolicyRuntime) {
+    use rand::SeedableRng;
+    let policy = rhyloc::policy::Policy::load(&shipped_path()).unwrap();
+    let runtime = rhyloc::policy::PolicyRuntime::new(
+        &policy.spec,
+        &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
+    );
+    (policy, runtime)
+}
+
 fn quat(r: rhyloc::sim::Rotation) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
         r.w as f64, r.x as f64, r.y as f64, r.z as f64,
@@ -317,8 +333,7 @@ fn bad_deploy_input_is_refused_with_what_is_wrong() {
 /// than the one without contacts run on the same data.
 #[test]
 fn the_shipped_policy_walks_at_1_mps_with_the_estimator_within_0_1() {
-    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/policies/rhy_inc.safetensors");
+    let shipped = shipped_path();
     let mut o = opts(&shipped, &[], 10.0);
     o.run.schedule[0].command = [1.0, 0.0, 0.0];
     (o.seed, o.world.seed) = (0, 0);
@@ -335,19 +350,10 @@ fn the_shipped_policy_walks_at_1_mps_with_the_estimator_within_0_1() {
 /// from `--score-from` on count, and only while the policy acts for the rhythm.
 #[test]
 fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
-    use rand::SeedableRng;
     let m = rhyloc::robot::bundled().unwrap();
-    let policy = rhyloc::policy::Policy::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/policies/rhy_inc.safetensors"),
-    )
-    .unwrap();
+    let (policy, runtime) = shipped_with_runtime();
     let mut drv =
         deploy::mock::MockDriver::standing(&m, &policy.config.sim, MockWorld::flat(0)).unwrap();
-    let runtime = rhyloc::policy::PolicyRuntime::new(
-        &policy.spec,
-        &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
-    );
     let opts = LoopOptions {
         score_from_s: 2.0,
         ..LoopOptions::constant([1.0, 0.0, 0.0], 3.0)
@@ -378,23 +384,14 @@ fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
 /// does not slow.
 #[test]
 fn the_mock_drag_pulls_the_robot_back_while_it_lasts() {
-    use rand::SeedableRng;
     let m = rhyloc::robot::bundled().unwrap();
-    let policy = rhyloc::policy::Policy::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/policies/rhy_inc.safetensors"),
-    )
-    .unwrap();
     let window_vx = |drag: Option<deploy::mock::Drag>| {
+        let (policy, runtime) = shipped_with_runtime();
         let world = MockWorld {
             drag,
             ..MockWorld::flat(0)
         };
         let mut drv = deploy::mock::MockDriver::standing(&m, &policy.config.sim, world).unwrap();
-        let runtime = rhyloc::policy::PolicyRuntime::new(
-            &policy.spec,
-            &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
-        );
         let opts = LoopOptions::constant([1.0, 0.0, 0.0], 3.0);
         let (mut sum, mut n) = (0.0f64, 0usize);
         deploy::run(&mut drv, &policy, &m, runtime, &opts, |p| {

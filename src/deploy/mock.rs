@@ -14,6 +14,10 @@ use crate::error::Error;
 use crate::robot::{NUM_JOINTS, RobotModel};
 use crate::sim::{self, GRAVITY_M_S2, MotorGains, RobotState, Sim, Terrain, Vector};
 
+/// Slack (s) on the drag's start and end times against the physics clock, whose steps are
+/// `n · dt` rounded: a rope set to start at 2 s starts on the step at 2 s.
+const DRAG_TIME_EPS_S: f64 = 1e-9;
+
 /// Sensor imperfections of the mock (uniform noise of ± these amplitudes, fixed biases drawn
 /// once per run within ± the bias amplitudes).
 #[derive(Clone, Debug, PartialEq)]
@@ -134,7 +138,6 @@ pub struct MockDriver {
     /// Physics steps over which the accelerometer averages (one control period).
     accel_window: usize,
     stuck: Option<(usize, f32)>,
-    drag_started: bool,
     truth: RobotState,
 }
 
@@ -199,7 +202,6 @@ impl MockDriver {
             history: VecDeque::new(),
             accel_window: 20,
             stuck: None,
-            drag_started: false,
             truth,
         };
         m.record();
@@ -343,12 +345,15 @@ impl Driver for MockDriver {
         self.accel_window = steps.max(1);
         for _ in 0..steps {
             if let Some(d) = self.drag {
-                let t = self.sim.time_s();
-                if !self.drag_started && t + 1e-9 >= d.from_s {
-                    self.drag_started = true;
-                    let f = Vector::new(d.force_world_n[0] as f32, d.force_world_n[1] as f32, 0.0);
-                    self.sim.push(f, d.to_s - d.from_s);
-                }
+                // The rope pulls through the simulator's steady force, the one training's
+                // pulls use, leaving the push slot to pushes.
+                let t = self.sim.time_s() + DRAG_TIME_EPS_S;
+                let f = if (d.from_s..d.to_s).contains(&t) {
+                    Vector::new(d.force_world_n[0] as f32, d.force_world_n[1] as f32, 0.0)
+                } else {
+                    Vector::ZERO
+                };
+                self.sim.set_steady_force(f);
             }
             self.sim.step();
             self.record();

@@ -232,15 +232,13 @@ impl VecEnv {
         }
         let hills = Terrain::new(TerrainKind::Hills, &cfg.sim.terrain, cfg.env.seed);
         let actuator = crate::sim::Actuator::from_config(&cfg.sim);
-        for (i, s) in slots.iter_mut().enumerate() {
+        for (i, (s, d)) in slots.iter_mut().zip(drags).enumerate() {
             s.env.set_terrain(if on_hills(i, cfg.env.hills_fraction) {
                 hills.clone()
             } else {
                 Terrain::Flat
             });
             s.env.set_actuator(actuator);
-        }
-        for (s, d) in slots.iter_mut().zip(drags) {
             s.env.set_drag(d);
         }
         Ok(VecEnv {
