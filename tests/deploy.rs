@@ -22,14 +22,16 @@ fn shipped_path() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/rhy_inc.safetensors")
 }
 
-/// The shipped policy and a fresh runtime for it (RG phases drawn with seed 0).
-fn shipped_with_runtime() -> (rhyloc::policy::Policy, rhyloc::policy::PolicyRuntime) {
+/// A fresh runtime for `policy` (RG phases drawn with seed 0).
+fn fresh_runtime(policy: &rhyloc::policy::Policy) -> rhyloc::policy::PolicyRuntime {
     use rand::SeedableRng;
+    rhyloc::policy::PolicyRuntime::new(&policy.spec, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0))
+}
+
+/// The shipped policy and a fresh runtime for it.
+fn shipped_with_runtime() -> (rhyloc::policy::Policy, rhyloc::policy::PolicyRuntime) {
     let policy = rhyloc::policy::Policy::load(&shipped_path()).unwrap();
-    let runtime = rhyloc::policy::PolicyRuntime::new(
-        &policy.spec,
-        &mut rand_chacha::ChaCha8Rng::seed_from_u64(0),
-    );
+    let runtime = fresh_runtime(&policy);
     (policy, runtime)
 }
 
@@ -385,8 +387,9 @@ fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
 #[test]
 fn the_mock_drag_pulls_the_robot_back_while_it_lasts() {
     let m = rhyloc::robot::bundled().unwrap();
+    let policy = rhyloc::policy::Policy::load(&shipped_path()).unwrap();
     let window_vx = |drag: Option<deploy::mock::Drag>| {
-        let (policy, runtime) = shipped_with_runtime();
+        let runtime = fresh_runtime(&policy);
         let world = MockWorld {
             drag,
             ..MockWorld::flat(0)
