@@ -474,7 +474,8 @@ impl Default for EnvConfig {
     }
 }
 
-/// Command ranges, sampled uniformly per episode.
+/// Command ranges, sampled uniformly at every reset (the paper: per episode) and, with
+/// `resample_s`, again every that many seconds of the episode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CommandConfig {
@@ -484,6 +485,10 @@ pub struct CommandConfig {
     pub vy: [f64; 2],
     /// ω̂z (rad/s).
     pub wz: [f64; 2],
+    /// A new command every this many seconds of simulated time within an episode, as
+    /// legged_gym's `resampling_time` (s, a whole number of policy steps); 0: at resets only.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub resample_s: f64,
 }
 
 impl Default for CommandConfig {
@@ -492,6 +497,7 @@ impl Default for CommandConfig {
             vx: [0.3, 2.0],
             vy: [-1.0, 1.0],
             wz: [-1.0, 1.0],
+            resample_s: 0.0,
         }
     }
 }
@@ -980,6 +986,27 @@ impl Config {
             ("env.command.wz", e.command.wz),
         ] {
             check_interval(file, key, range, -COMMAND_LIMIT, COMMAND_LIMIT)?;
+        }
+        let resample_s = e.command.resample_s;
+        if resample_s != 0.0 {
+            check_range(
+                file,
+                "env.command.resample_s",
+                resample_s,
+                e.policy_dt_s,
+                3600.0,
+            )?;
+            let steps = resample_s / e.policy_dt_s;
+            if (steps - steps.round()).abs() > 1e-6 {
+                return Err(Error::Config {
+                    file: file.into(),
+                    msg: format!(
+                        "env.command.resample_s = {resample_s} must be a whole multiple of \
+                         env.policy_dt_s = {}",
+                        e.policy_dt_s
+                    ),
+                });
+            }
         }
         check_range(file, "env.push.interval_s", e.push.interval_s, 0.01, 3600.0)?;
         check_range(

@@ -757,6 +757,77 @@ fn train_follows_its_schedule_and_resumes_on_it() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `train --resume CKPT --set KEY=VALUE`: the run goes on with the changed config from its
+/// next iteration (the learning rate each iteration used, by hand), records it, and refuses
+/// an override that changes what the checkpoint's networks or environments are.
+#[test]
+fn a_resumed_run_takes_set_overrides_from_its_next_iteration() {
+    let dir = std::env::temp_dir().join(format!("rhyloc-resume-set-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("c.toml");
+    std::fs::write(
+        &config,
+        "[env]\nmode = \"rhy_inc\"\nnum_envs = 32\nhills_fraction = 0.0\n\
+         [ppo]\nnum_steps = 8\ncheckpoint_every = 2\ndesired_kl = 0.0\nlearning_rate = 1e-3\n",
+    )
+    .unwrap();
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    let base = ["train", "--quiet", "--eval-every", "0", "--out", o];
+    fn joined<'a>(a: &[&'a str], b: &[&'a str]) -> Vec<&'a str> {
+        [a, b].concat()
+    }
+    succeeds(&joined(
+        &base,
+        &["--config", config.to_str().unwrap(), "--iterations", "2"],
+    ));
+    let ck = out.join("checkpoints/iter_000002.safetensors");
+    let ck = ck.to_str().unwrap();
+    for (set, key) in [
+        ("env.num_envs=16", "env.num_envs"),
+        ("ppo.hidden=[64]", "ppo.hidden"),
+        ("env.seed=7", "env.seed"),
+    ] {
+        fails_with(&joined(&base, &["--resume", ck, "--set", set]), key);
+    }
+    fails_with(
+        &joined(&base, &["--resume", ck, "--set", "ppo.learning_rate=-1"]),
+        "ppo.learning_rate",
+    );
+    let lr = "schedule.learning_rate=[[0, 5e-4], [10, 5e-4]]";
+    succeeds(&joined(
+        &base,
+        &["--resume", ck, "--iterations", "4", "--set", lr],
+    ));
+    let used = metrics_column(&out, "learning_rate");
+    assert_eq!(used.len(), 4);
+    for (i, want) in [1e-3, 1e-3, 5e-4, 5e-4].into_iter().enumerate() {
+        assert!(
+            (used[i] - want).abs() < 1e-9,
+            "iteration {}: {used:?}",
+            i + 1
+        );
+    }
+    let recorded = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        recorded.starts_with("# resumed from") && recorded.contains(lr),
+        "{recorded}"
+    );
+    // The checkpoint carries the changed config, so resuming it again keeps the change.
+    succeeds(&joined(
+        &base,
+        &[
+            "--resume",
+            out.join("last.safetensors").to_str().unwrap(),
+            "--iterations",
+            "5",
+        ],
+    ));
+    assert!((metrics_column(&out, "learning_rate")[4] - 5e-4).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `schedule.start_share`: the clock holds every curve at its first value until term 1
 /// reaches the share (1.0: never, in two iterations of a robot that has not learnt to
 /// walk), and counts from the iteration that met it (a share any iteration meets: from

@@ -268,6 +268,46 @@ fn pushes_arrive_every_interval() {
 }
 
 #[test]
+fn commands_are_resampled_every_resample_s_inside_their_ranges_and_not_between() {
+    let m = model();
+    let mut cfg = calm(ActionMode::RhyInc, 1);
+    cfg.env.episode_s = 10.0;
+    cfg.env.command.vx = [0.3, 2.0];
+    cfg.env.command.vy = [-1.0, 1.0];
+    cfg.env.command.wz = [-1.0, 1.0];
+    let a = vec![0.0f32; 16];
+    let changes = |cfg: &Config| {
+        let p = EnvParams::new(cfg, &m);
+        let mut env = Env::new(&p, &m, cfg, Terrain::Flat, 0, 0);
+        let mut last = env.command();
+        let mut at = Vec::new();
+        for step in 1..=100 {
+            env.step(&p, &a, 1.0);
+            let c = env.command();
+            if c != last {
+                at.push(step);
+                assert!((0.3..=2.0).contains(&c[0]), "{c:?}");
+                assert!((-1.0..=1.0).contains(&c[1]) && (-1.0..=1.0).contains(&c[2]));
+            }
+            last = c;
+        }
+        at
+    };
+    // 0.25 s at 100 Hz: a new command after policy steps 25, 50, 75 and 100.
+    cfg.env.command.resample_s = 0.25;
+    assert_eq!(changes(&cfg), vec![25, 50, 75, 100]);
+    // The paper's rule: one command per episode.
+    cfg.env.command.resample_s = 0.0;
+    assert_eq!(changes(&cfg), Vec::<usize>::new());
+    // Not a whole number of policy steps, or shorter than one: refused by name.
+    for bad in [0.255, 0.005] {
+        cfg.env.command.resample_s = bad;
+        let e = cfg.validate("c.toml").unwrap_err().to_string();
+        assert!(e.contains("env.command.resample_s"), "{e}");
+    }
+}
+
+#[test]
 fn table_i_randomisation_varies_mass_and_stays_in_range() {
     let m = model();
     let mut cfg = calm(ActionMode::RhyInc, 8);

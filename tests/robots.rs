@@ -551,3 +551,38 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
     ]);
     assert!(e.contains("a1_class"), "{e}");
 }
+
+/// `assets/robots/mini_cheetah_cs.toml` gives Cheetah-Software's voltage-limited actuator:
+/// along the motion τ(ω) = min(3·N, 1.5 kt·N·(24 V − 2 kt·N·ω)/R) with kt 0.05, R 0.173 Ω
+/// and gear ratio N (6, 6, 9.33) — `ActuatorModel::getTorque` in closed form — and the
+/// full peak when braking; Eq. 3 keeps 10.6 rad/s.
+#[test]
+fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
+    let m = robot::load(Some(&asset("assets/robots/mini_cheetah_cs.toml")), None)
+        .expect("profile loads");
+    let mut cfg = SimConfig::default();
+    m.profile.apply_sim(&mut cfg, &m, "cs").unwrap();
+    let a = rhyloc::sim::actuator::Actuator::from_config(&cfg);
+    let cheetah_software = |ratio: f64, w: f64| {
+        let (kt, r, v) = (0.05, 0.173, 24.0);
+        (3.0 * ratio)
+            .min(1.5 * kt * ratio * (v - 2.0 * kt * ratio * w) / r)
+            .max(0.0)
+    };
+    for (role, ratio) in [(0, 6.0), (1, 6.0), (2, 9.33)] {
+        for w in [0.0, 10.0, 20.0, 25.0, 30.0, 35.0, 39.0, 45.0] {
+            // A PD demand far past the limit, along the motion and against it.
+            let along = a.torque(role, 10.0, 0.0, w as f32, 1.0) as f64;
+            let want = cheetah_software(ratio, w);
+            assert!(
+                (along - want).abs() < 0.1,
+                "role {role} at {w} rad/s: {along} N·m, Cheetah-Software {want}"
+            );
+            let braking = a.torque(role, -10.0, 0.0, w as f32, 1.0) as f64;
+            assert!((braking + 3.0 * ratio).abs() < 0.02, "braking {braking}");
+        }
+    }
+    let mut c = rhyloc::config::Config::default();
+    m.profile.apply_config(&mut c, &m, None, "cs").unwrap();
+    assert_eq!(c.env.increment_speed_rad_s, Some(10.6));
+}

@@ -16,8 +16,10 @@ pub struct Args {
     #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
     pub config: Option<PathBuf>,
     /// Override one config key, as KEY=VALUE with a dotted key (env.rg_initial_phases=uniform,
-    /// ppo.iterations=300, env.command.vx=[0.3,1.0]); repeatable. The run records the result
-    #[arg(long = "set", value_name = "KEY=VALUE", requires = "config")]
+    /// ppo.iterations=300, env.command.vx=[0.3,1.0]); repeatable. The run records the result.
+    /// With --resume: the resumed run's config from its next iteration (not its mode, layer
+    /// sizes, environment count, seed or physics)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Output folder: metrics.csv, tracking.csv, checkpoints/, last.safetensors
     #[arg(long, default_value = "runs/latest")]
@@ -99,13 +101,19 @@ pub fn run(args: Args) -> Result<(), Error> {
                             );
                             return Ok(());
                         }
-                        None => Start::Resume(last),
+                        None => Start::Resume {
+                            from: last,
+                            overrides: Vec::new(),
+                        },
                     }
                 }
                 None => Start::Fresh(config),
             }
         }
-        (None, Some(r)) => Start::Resume(r),
+        (None, Some(r)) => Start::Resume {
+            from: r,
+            overrides: set,
+        },
         _ => unreachable!("clap enforces exactly one of --config and --resume"),
     };
     let out_dir = out.clone();

@@ -1,4 +1,5 @@
-//! Velocity commands (v̂x, v̂y, ω̂z), sampled uniformly per episode (docs/spec.md §4).
+//! Velocity commands (v̂x, v̂y, ω̂z), sampled uniformly per episode (docs/spec.md §4) and,
+//! with `env.command.resample_s`, again within it.
 
 use rand::Rng;
 

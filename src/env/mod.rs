@@ -39,6 +39,9 @@ pub struct EnvParams {
     pub episode_steps: u32,
     pub hills_start_spread_m: f32,
     pub command: CommandConfig,
+    /// A new command every this many policy steps of an episode (`env.command.resample_s`);
+    /// 0: at resets only.
+    pub command_resample_steps: u32,
     pub push: PushConfig,
     pub drag: DragConfig,
     pub randomization: RandomizationConfig,
@@ -58,6 +61,7 @@ impl EnvParams {
             episode_steps: (e.episode_s / e.policy_dt_s).round() as u32,
             hills_start_spread_m: e.hills_start_spread_m as f32,
             command: e.command.clone(),
+            command_resample_steps: (e.command.resample_s / e.policy_dt_s).round() as u32,
             push: e.push.clone(),
             drag: e.drag.clone(),
             randomization: e.randomization.clone(),
@@ -318,6 +322,11 @@ impl Env {
         self.step_in_episode += 1;
         let terminated = s.trunk_contact;
         let timed_out = !terminated && self.step_in_episode >= p.episode_steps;
+        let every = p.command_resample_steps;
+        if every > 0 && self.step_in_episode.is_multiple_of(every) && !terminated && !timed_out {
+            // Scored on the old command; the next observation shows the new one.
+            self.command = command::sample(&p.command, &mut self.rng);
+        }
         let t3 = Instant::now();
         self.timing.physics_ns += (t2 - t1).as_nanos() as u64;
         self.timing.total_ns += (t3 - t0).as_nanos() as u64;

@@ -115,6 +115,7 @@ pub fn run_episode_observed(
     c.env.command.vx = [command[0] as f64; 2];
     c.env.command.vy = [command[1] as f64; 2];
     c.env.command.wz = [command[2] as f64; 2];
+    c.env.command.resample_s = 0.0; // one command for the whole episode
     let p = EnvParams::new(&c, model);
     let terrain = Terrain::new(setup.terrain, &c.sim.terrain, setup.seed);
     let mut env = Env::new(&p, model, &c, terrain, setup.seed, index);

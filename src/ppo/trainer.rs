@@ -33,7 +33,14 @@ pub const POLICY_FILE: &str = "policy.safetensors";
 /// Where a run starts from.
 pub enum Start {
     Fresh(Box<Config>),
-    Resume(PathBuf),
+    /// Continues a checkpoint's run. `overrides` (`--set KEY=VALUE`, as
+    /// [`Config::parse_with_overrides`] reads them) change its config from the next
+    /// iteration on: a schedule, a coefficient, the task; not what the networks and the
+    /// environments are ([`check_resumable`]).
+    Resume {
+        from: PathBuf,
+        overrides: Vec<String>,
+    },
     /// A new run of `config` whose networks, normaliser and Adam moments start from a
     /// checkpoint of the same shape (fine-tuning; a curriculum or learning schedule of its
     /// own). Iterations, k_c and the environments start afresh.
@@ -157,6 +164,51 @@ fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Resu
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
             msg: format!("--init: the checkpoint's {key} is {got}, the config asks for {want}"),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The config of checkpoint `path` (`from`) with `--set` overrides applied, refused if an
+/// override changes what the checkpoint's networks or environment snapshot are.
+fn resumed_config(from: &Config, overrides: &[String], path: &Path) -> Result<Config, Error> {
+    let file = path.display().to_string();
+    let text = toml::to_string(from).map_err(|e| Error::invalid("config", e.to_string()))?;
+    let (cfg, _) = Config::parse_with_overrides(&text, &file, overrides)?;
+    check_resumable(&cfg, from, path)?;
+    Ok(cfg)
+}
+
+/// What a resumed run cannot change: the networks' shape ([`check_same_shape`]) and the
+/// environments its snapshot holds (their number, seed and physics).
+fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error> {
+    check_same_shape(cfg, from, path).map_err(|e| match e {
+        Error::Config { file, msg } => Error::Config {
+            file,
+            msg: msg.replace("--init", "--resume with --set"),
+        },
+        e => e,
+    })?;
+    let keys = [
+        (
+            "env.num_envs",
+            cfg.env.num_envs.to_string(),
+            from.env.num_envs.to_string(),
+        ),
+        (
+            "env.seed",
+            cfg.env.seed.to_string(),
+            from.env.seed.to_string(),
+        ),
+        ("sim", format!("{:?}", cfg.sim), format!("{:?}", from.sim)),
+    ];
+    match keys.into_iter().find(|(_, want, got)| want != got) {
+        Some((key, want, got)) => Err(Error::Config {
+            file: path.display().to_string(),
+            msg: format!(
+                "--resume with --set cannot change {key} (the checkpoint's is {got}, the \
+                 override makes it {want}): start a new run, or --init from the checkpoint"
+            ),
         }),
         None => Ok(()),
     }
@@ -504,15 +556,31 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
                 trained_on: Some((from, ck.spec)),
             }
         }
-        Start::Resume(path) => {
+        Start::Resume {
+            from: path,
+            overrides,
+        } => {
             let ck = Checkpoint::load(&path)?;
+            let (cfg, init_note) = if overrides.is_empty() {
+                (ck.config, None)
+            } else {
+                let cfg = resumed_config(&ck.config, &overrides, &path)?;
+                let note = format!(
+                    "# resumed from {} (iteration {}, {} env steps) with --set {}\n",
+                    path.display(),
+                    ck.state.iteration,
+                    ck.state.env_steps,
+                    overrides.join(" --set ")
+                );
+                (cfg, Some(note))
+            };
             Begun {
-                cfg: ck.config,
+                cfg,
                 ac: ck.ac,
                 adam: ck.adam,
                 state: ck.state,
                 resume_from: Some(path.clone()),
-                init_note: None,
+                init_note,
                 trained_on: Some((path, ck.spec)),
             }
         }
