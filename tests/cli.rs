@@ -788,6 +788,7 @@ fn a_resumed_run_takes_set_overrides_from_its_next_iteration() {
         ("env.num_envs=16", "env.num_envs"),
         ("ppo.hidden=[64]", "ppo.hidden"),
         ("env.seed=7", "env.seed"),
+        ("env.f_max_hz=5.0", "env.f_max_hz"),
     ] {
         fails_with(&joined(&base, &["--resume", ck, "--set", set]), key);
     }

@@ -18,7 +18,7 @@ pub struct Args {
     /// Override one config key, as KEY=VALUE with a dotted key (env.rg_initial_phases=uniform,
     /// ppo.iterations=300, env.command.vx=[0.3,1.0]); repeatable. The run records the result.
     /// With --resume: the resumed run's config from its next iteration (not its mode, layer
-    /// sizes, environment count, seed or physics)
+    /// sizes, environment count, seed, physics or action scales)
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Output folder: metrics.csv, tracking.csv, checkpoints/, last.safetensors

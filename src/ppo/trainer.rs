@@ -179,8 +179,10 @@ fn resumed_config(from: &Config, overrides: &[String], path: &Path) -> Result<Co
     Ok(cfg)
 }
 
-/// What a resumed run cannot change: the networks' shape ([`check_same_shape`]) and the
-/// environments its snapshot holds (their number, seed and physics).
+/// What a resumed run cannot change: the networks' shape ([`check_same_shape`]), the
+/// environments its snapshot holds (their number, seed and physics), and what the actions
+/// mean (the policy period, the RG's f_max, the action scales, which are the robot
+/// profile's).
 fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error> {
     check_same_shape(cfg, from, path).map_err(|e| match e {
         Error::Config { file, msg } => Error::Config {
@@ -201,6 +203,26 @@ fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error
             from.env.seed.to_string(),
         ),
         ("sim", format!("{:?}", cfg.sim), format!("{:?}", from.sim)),
+        (
+            "env.policy_dt_s",
+            cfg.env.policy_dt_s.to_string(),
+            from.env.policy_dt_s.to_string(),
+        ),
+        (
+            "env.f_max_hz",
+            cfg.env.f_max_hz.to_string(),
+            from.env.f_max_hz.to_string(),
+        ),
+        (
+            "env.pos_scale_rad",
+            cfg.env.pos_scale_rad.to_string(),
+            from.env.pos_scale_rad.to_string(),
+        ),
+        (
+            "env.increment_speed_rad_s",
+            format!("{:?}", cfg.env.increment_speed_rad_s),
+            format!("{:?}", from.env.increment_speed_rad_s),
+        ),
     ];
     match keys.into_iter().find(|(_, want, got)| want != got) {
         Some((key, want, got)) => Err(Error::Config {
