@@ -142,7 +142,13 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
 }
 
 /// `--init` needs networks of the shape the new config asks for.
-fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Result<(), Error> {
+/// `flag` names the option in the message (`--init`, `--resume with --set`).
+fn check_same_shape(
+    cfg: &Config,
+    from: &Config,
+    path: &std::path::Path,
+    flag: &str,
+) -> Result<(), Error> {
     let keys = [
         (
             "env.mode",
@@ -163,7 +169,7 @@ fn check_same_shape(cfg: &Config, from: &Config, path: &std::path::Path) -> Resu
     match keys.into_iter().find(|(_, want, got)| want != got) {
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
-            msg: format!("--init: the checkpoint's {key} is {got}, the config asks for {want}"),
+            msg: format!("{flag}: the checkpoint's {key} is {got}, the config asks for {want}"),
         }),
         None => Ok(()),
     }
@@ -184,13 +190,7 @@ fn resumed_config(from: &Config, overrides: &[String], path: &Path) -> Result<Co
 /// mean (the policy period, the RG's f_max, the action scales, which are the robot
 /// profile's).
 fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error> {
-    check_same_shape(cfg, from, path).map_err(|e| match e {
-        Error::Config { file, msg } => Error::Config {
-            file,
-            msg: msg.replace("--init", "--resume with --set"),
-        },
-        e => e,
-    })?;
+    check_same_shape(cfg, from, path, "--resume with --set")?;
     let keys = [
         (
             "env.num_envs",
@@ -559,7 +559,7 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
         Start::Init { config, from } => {
             let (cfg, _, _, state) = fresh(*config, seed);
             let ck = Checkpoint::load(&from)?;
-            check_same_shape(&cfg, &ck.config, &from)?;
+            check_same_shape(&cfg, &ck.config, &from, "--init")?;
             let mut adam = ck.adam;
             adam.lr = cfg.ppo.learning_rate as f32;
             let init_note = Some(format!(
