@@ -141,6 +141,18 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
     (cfg, ac, adam, state)
 }
 
+/// One config key's value in the config asked for and in the checkpoint's, as text.
+type KeyPair = (&'static str, String, String);
+
+fn key_pair<T: std::fmt::Debug>(key: &'static str, want: &T, got: &T) -> KeyPair {
+    (key, format!("{want:?}"), format!("{got:?}"))
+}
+
+/// The first key whose two values differ.
+fn first_difference(keys: Vec<KeyPair>) -> Option<KeyPair> {
+    keys.into_iter().find(|(_, want, got)| want != got)
+}
+
 /// `--init` needs networks of the shape the new config asks for.
 /// `flag` names the option in the message (`--init`, `--resume with --set`).
 fn check_same_shape(
@@ -149,24 +161,12 @@ fn check_same_shape(
     path: &std::path::Path,
     flag: &str,
 ) -> Result<(), Error> {
-    let keys = [
-        (
-            "env.mode",
-            format!("{:?}", cfg.env.mode),
-            format!("{:?}", from.env.mode),
-        ),
-        (
-            "ppo.hidden",
-            format!("{:?}", cfg.ppo.hidden),
-            format!("{:?}", from.ppo.hidden),
-        ),
-        (
-            "ppo.activation",
-            format!("{:?}", cfg.ppo.activation),
-            format!("{:?}", from.ppo.activation),
-        ),
+    let keys = vec![
+        key_pair("env.mode", &cfg.env.mode, &from.env.mode),
+        key_pair("ppo.hidden", &cfg.ppo.hidden, &from.ppo.hidden),
+        key_pair("ppo.activation", &cfg.ppo.activation, &from.ppo.activation),
     ];
-    match keys.into_iter().find(|(_, want, got)| want != got) {
+    match first_difference(keys) {
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
             msg: format!("{flag}: the checkpoint's {key} is {got}, the config asks for {want}"),
@@ -191,40 +191,21 @@ fn resumed_config(from: &Config, overrides: &[String], path: &Path) -> Result<Co
 /// profile's).
 fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error> {
     check_same_shape(cfg, from, path, "--resume with --set")?;
-    let keys = [
-        (
-            "env.num_envs",
-            cfg.env.num_envs.to_string(),
-            from.env.num_envs.to_string(),
-        ),
-        (
-            "env.seed",
-            cfg.env.seed.to_string(),
-            from.env.seed.to_string(),
-        ),
-        ("sim", format!("{:?}", cfg.sim), format!("{:?}", from.sim)),
-        (
-            "env.policy_dt_s",
-            cfg.env.policy_dt_s.to_string(),
-            from.env.policy_dt_s.to_string(),
-        ),
-        (
-            "env.f_max_hz",
-            cfg.env.f_max_hz.to_string(),
-            from.env.f_max_hz.to_string(),
-        ),
-        (
-            "env.pos_scale_rad",
-            cfg.env.pos_scale_rad.to_string(),
-            from.env.pos_scale_rad.to_string(),
-        ),
-        (
+    let (e, f) = (&cfg.env, &from.env);
+    let keys = vec![
+        key_pair("env.num_envs", &e.num_envs, &f.num_envs),
+        key_pair("env.seed", &e.seed, &f.seed),
+        key_pair("sim", &cfg.sim, &from.sim),
+        key_pair("env.policy_dt_s", &e.policy_dt_s, &f.policy_dt_s),
+        key_pair("env.f_max_hz", &e.f_max_hz, &f.f_max_hz),
+        key_pair("env.pos_scale_rad", &e.pos_scale_rad, &f.pos_scale_rad),
+        key_pair(
             "env.increment_speed_rad_s",
-            format!("{:?}", cfg.env.increment_speed_rad_s),
-            format!("{:?}", from.env.increment_speed_rad_s),
+            &e.increment_speed_rad_s,
+            &f.increment_speed_rad_s,
         ),
     ];
-    match keys.into_iter().find(|(_, want, got)| want != got) {
+    match first_difference(keys) {
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
             msg: format!(
