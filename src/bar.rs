@@ -5,7 +5,10 @@
 //!
 //! `rhyloc eval --bar` measures it on a policy with [`FULL_HILLS_SEEDS`]; `rhyloc train`
 //! measures it every few minutes of training with [`CURVE_HILLS_SEEDS`] and writes the rows
-//! to [`CURVE_FILE`], so a run's folder says when each criterion was first met.
+//! to [`CURVE_FILE`], so a run's folder says when each criterion was first met. When a
+//! measurement meets the whole bar, training checks the hills on all [`FULL_HILLS_SEEDS`]
+//! and, if the policy passes that too, keeps it as [`BAR_POLICY_FILE`] (the latest such
+//! policy of the run, with its measurement in [`BAR_POLICY_ROW_FILE`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +44,10 @@ pub const DEPLOY_SPEED_MPS: [f64; 2] = [0.9, 1.1];
 pub const EST_ERR_MAX_MPS: f64 = 0.1;
 /// The training curve's file in a run's folder.
 pub const CURVE_FILE: &str = "bar_curve.csv";
+/// The latest policy of a run that passed the full bar (`eval --bar`'s hills seeds) at a
+/// curve measurement, in the run's folder, and that measurement as JSON beside it.
+pub const BAR_POLICY_FILE: &str = "bar_policy.safetensors";
+pub const BAR_POLICY_ROW_FILE: &str = "bar_policy.json";
 
 /// One measurement of the bar (a row of [`CURVE_FILE`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -81,13 +88,7 @@ pub fn measure(
 ) -> Result<BarRow, Error> {
     let flat = crate::eval::evaluate(policy, model, &Protocol::eval(), pool);
     let (gait, _) = gait_episode(policy, model);
-    let (mut hills_episodes, mut hills_falls) = (0, 0);
-    for seed in 1..=hills_seeds {
-        let p = Protocol::eval().with(TerrainKind::Hills, true, HILLS_EPISODE_S, seed);
-        let r = crate::eval::evaluate(policy, model, &p, pool);
-        hills_episodes += r.episodes;
-        hills_falls += r.falls;
-    }
+    let (hills_episodes, hills_falls) = hills(policy, model, pool, 1..=hills_seeds);
     let mut run = LoopOptions::constant(DEPLOY_COMMAND, DEPLOY_DURATION_S);
     run.compare_estimators = true;
     let world = MockWorld::flat(DEPLOY_SEED);
@@ -100,13 +101,12 @@ pub fn measure(
         && flat.trot_score >= TROT_MIN
         && flat.falls == 0;
     let gait_ok = gait.verdict == Verdict::Success;
-    let hills_ok = hills_falls == 0;
     let deploy_ok = (DEPLOY_SPEED_MPS[0]..=DEPLOY_SPEED_MPS[1]).contains(&speed)
         && est_err <= EST_ERR_MAX_MPS
         && !fell
         && d.safe_mode_events == 0;
     let r = |v: f64| round_to(v, 4);
-    Ok(BarRow {
+    let row = BarRow {
         iteration: at.0,
         env_steps: at.1,
         wall_s: round_to(at.2, 1),
@@ -115,24 +115,55 @@ pub fn measure(
         flat_falls: flat.falls,
         trot_score: r(flat.trot_score),
         verdict: gait.verdict.name().to_string(),
-        hills_episodes,
-        hills_falls,
+        hills_episodes: 0,
+        hills_falls: 0,
         deploy_speed_mps: r(speed),
         deploy_est_err_mps: r(est_err),
         deploy_est_err_no_rg_mps: r(d.est_err_vx_no_rg_mps.unwrap_or(f64::NAN)),
         deploy_fell: fell,
         tracking_ok,
         gait_ok,
-        hills_ok,
+        hills_ok: false,
         deploy_ok,
-        all_ok: tracking_ok && gait_ok && hills_ok && deploy_ok,
-    })
+        all_ok: false,
+    };
+    Ok(row.with_hills(hills_episodes, hills_falls))
+}
+
+/// Episodes and falls of `rhyloc eval --terrain hills --pushes --seed N` over `seeds`.
+fn hills(
+    policy: &Policy,
+    model: &RobotModel,
+    pool: &rayon::ThreadPool,
+    seeds: std::ops::RangeInclusive<u64>,
+) -> (usize, usize) {
+    let (mut episodes, mut falls) = (0, 0);
+    for seed in seeds {
+        let p = Protocol::eval().with(TerrainKind::Hills, true, HILLS_EPISODE_S, seed);
+        let r = crate::eval::evaluate(policy, model, &p, pool);
+        episodes += r.episodes;
+        falls += r.falls;
+    }
+    (episodes, falls)
+}
+
+impl BarRow {
+    /// The row with `episodes` and `falls` of hills episodes added, and the hills and
+    /// whole-bar verdicts recomputed.
+    pub fn with_hills(mut self, episodes: usize, falls: usize) -> BarRow {
+        self.hills_episodes += episodes;
+        self.hills_falls += falls;
+        self.hills_ok = self.hills_falls == 0;
+        self.all_ok = self.tracking_ok && self.gait_ok && self.hills_ok && self.deploy_ok;
+        self
+    }
 }
 
 /// Measures the bar every `every_s` of training wall time and appends the rows to a run's
-/// [`CURVE_FILE`] (the training loop calls [`CurveWriter::after_iteration`]).
+/// [`CURVE_FILE`] (the training loop calls [`CurveWriter::after_iteration`]); keeps the
+/// latest policy that passes the full bar as [`BAR_POLICY_FILE`].
 pub struct CurveWriter {
-    path: std::path::PathBuf,
+    dir: std::path::PathBuf,
     every_s: f64,
     /// Training wall time of the next measurement (s); set at the first call.
     next_s: Option<f64>,
@@ -141,14 +172,15 @@ pub struct CurveWriter {
 impl CurveWriter {
     pub fn new(out_dir: &std::path::Path, every_s: f64) -> Self {
         CurveWriter {
-            path: out_dir.join(CURVE_FILE),
+            dir: out_dir.to_path_buf(),
             every_s,
             next_s: None,
         }
     }
 
-    /// After an iteration: measures the bar if its time has come (the first call of a
-    /// resumed run also drops the rows after the checkpoint it resumed from).
+    /// After an iteration: measures the bar if its time has come, and keeps the policy if
+    /// it passes the full bar (the first call of a resumed run also drops the rows, and a
+    /// kept policy, from after the checkpoint it resumed from).
     pub fn after_iteration(
         &mut self,
         policy: &Policy,
@@ -159,33 +191,80 @@ impl CurveWriter {
         let (iteration, _, wall_s) = at;
         let next = match self.next_s {
             Some(n) => n,
-            None => {
-                // Resumed: the rows after the checkpoint go, and the next measurement is
-                // the one after the last row kept (fresh: the first at `every`).
-                crate::files::truncate_csv(&self.path, iteration.saturating_sub(1))?;
-                let last_s = if self.path.exists() {
-                    let rows: Vec<BarRow> = crate::files::read_csv(&self.path, "cannot read")?;
-                    rows.last().map_or(0.0, |r| r.wall_s)
-                } else {
-                    0.0
-                };
-                self.next_after(last_s)
-            }
+            None => self.start(iteration.saturating_sub(1))?,
         };
         if wall_s < next {
             self.next_s = Some(next);
             return Ok(());
         }
         let row = measure(policy, model, pool, CURVE_HILLS_SEEDS, at)?;
-        crate::files::append_csv(&self.path, &row)?;
+        let seeds = CURVE_HILLS_SEEDS + 1..=FULL_HILLS_SEEDS;
+        self.record(policy, row, || hills(policy, model, pool, seeds))?;
         self.next_s = Some(self.next_after(wall_s));
         Ok(())
+    }
+
+    /// Appends a measurement of `policy` to the curve; if it meets the whole bar, adds the
+    /// hills episodes and falls `more_hills` counts on the full check's other seeds (3 to
+    /// [`FULL_HILLS_SEEDS`] in training) and, if the bar still holds, keeps `policy`
+    /// (replacing an earlier one).
+    pub fn record(
+        &self,
+        policy: &Policy,
+        row: BarRow,
+        more_hills: impl FnOnce() -> (usize, usize),
+    ) -> Result<(), Error> {
+        crate::files::append_csv(&self.dir.join(CURVE_FILE), &row)?;
+        if row.all_ok {
+            let (episodes, falls) = more_hills();
+            let full = row.with_hills(episodes, falls);
+            if full.all_ok {
+                keep_bar_policy(&self.dir, policy, &full)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The first call, the run standing at checkpoint `from` (0 when fresh): the curve's
+    /// rows and a kept policy from after it go; returns the next measurement's time (s),
+    /// the one after the last row kept (fresh: the first at `every`).
+    fn start(&self, from: usize) -> Result<f64, Error> {
+        let path = self.dir.join(CURVE_FILE);
+        crate::files::truncate_csv(&path, from)?;
+        let kept = self.dir.join(BAR_POLICY_ROW_FILE);
+        if kept.exists() && read_kept_row(&kept)?.iteration > from {
+            for name in [BAR_POLICY_FILE, BAR_POLICY_ROW_FILE] {
+                crate::files::remove_if_exists(&self.dir.join(name))?;
+            }
+        }
+        let last_s = if path.exists() {
+            let rows: Vec<BarRow> = crate::files::read_csv(&path, "cannot read")?;
+            rows.last().map_or(0.0, |r| r.wall_s)
+        } else {
+            0.0
+        };
+        Ok(self.next_after(last_s))
     }
 
     /// The first multiple of the interval after `t_s` (s).
     fn next_after(&self, t_s: f64) -> f64 {
         ((t_s / self.every_s).floor() + 1.0) * self.every_s
     }
+}
+
+/// Writes `policy` as the run's [`BAR_POLICY_FILE`] and `row` as its [`BAR_POLICY_ROW_FILE`],
+/// each atomically.
+fn keep_bar_policy(dir: &std::path::Path, policy: &Policy, row: &BarRow) -> Result<(), Error> {
+    policy.save(&dir.join(BAR_POLICY_FILE))?;
+    let json = serde_json::to_vec_pretty(row).expect("a bar row serialises");
+    crate::files::write_atomic(&dir.join(BAR_POLICY_ROW_FILE), &json)
+}
+
+/// The measurement of a run's kept policy ([`BAR_POLICY_ROW_FILE`]).
+pub fn read_kept_row(path: &std::path::Path) -> Result<BarRow, Error> {
+    let text = crate::files::read_text(path, "cannot read")?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::invalid(path.display().to_string(), format!("not a bar row: {e}")))
 }
 
 /// A criterion's name and whether a row passes it.

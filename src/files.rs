@@ -49,6 +49,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     std::fs::rename(&tmp, path).map_err(|e| io("cannot rename into place", e))
 }
 
+/// Removes a file if it is there; a failure other than its absence names it.
+pub fn remove_if_exists(path: &Path) -> Result<(), Error> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Io {
+            path: path.display().to_string(),
+            what: "cannot remove".into(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Appends `row` to the CSV file `path`, writing the header (the row type's field names)
 /// first if the file is new. Rows are serde structs, so a file's writer and reader share
 /// one type.

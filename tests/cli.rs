@@ -920,6 +920,10 @@ fn train_writes_the_bar_curve_and_stops_at_its_budget() {
         );
     }
     assert_eq!(rows[1].env_steps, 2 * 64 * 32);
+    assert!(
+        !dir.join(rhyloc::bar::BAR_POLICY_FILE).exists(),
+        "nothing passed: nothing kept"
+    );
 
     std::fs::remove_dir_all(&dir).ok();
     let budget_s = 0.6;

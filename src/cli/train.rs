@@ -158,6 +158,19 @@ pub fn run(args: Args) -> Result<(), Error> {
             });
             eprintln!("rhyloc: bar {name:8} {when}");
         }
+        let kept = out_dir.join(rhyloc::bar::BAR_POLICY_ROW_FILE);
+        if kept.exists() {
+            let r = rhyloc::bar::read_kept_row(&kept)?;
+            eprintln!(
+                "rhyloc: bar policy {} (iteration {}, {:.1} min, {} env steps): the latest that passed the full bar",
+                out_dir.join(rhyloc::bar::BAR_POLICY_FILE).display(),
+                r.iteration,
+                r.wall_s / 60.0,
+                r.env_steps
+            );
+        } else {
+            eprintln!("rhyloc: bar policy: none yet (no measurement passed the full bar)");
+        }
     }
     Ok(())
 }
