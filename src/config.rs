@@ -714,6 +714,21 @@ impl Default for CurriculumConfig {
     }
 }
 
+/// A period (`key`, value in s) that must be a whole number of another (`base`), within 1e-6.
+fn check_whole_multiple(file: &str, key: (&str, f64), base: (&str, f64)) -> Result<(), Error> {
+    let ratio = key.1 / base.1;
+    if (ratio - ratio.round()).abs() > 1e-6 {
+        return Err(Error::Config {
+            file: file.into(),
+            msg: format!(
+                "{} = {} must be a whole multiple of {} = {}",
+                key.0, key.1, base.0, base.1
+            ),
+        });
+    }
+    Ok(())
+}
+
 fn check_interval(file: &str, key: &str, v: [f64; 2], lo: f64, hi: f64) -> Result<(), Error> {
     check_range(file, &format!("{key}[0]"), v[0], lo, hi)?;
     check_range(file, &format!("{key}[1]"), v[1], lo, hi)?;
@@ -956,16 +971,11 @@ impl Config {
         check_range(file, "env.threads", e.threads as f64, 0.0, 1024.0)?;
         check_range(file, "env.episode_s", e.episode_s, 0.01, 3600.0)?;
         check_range(file, "env.policy_dt_s", e.policy_dt_s, self.sim.dt_s, 1.0)?;
-        let ratio = e.policy_dt_s / self.sim.dt_s;
-        if (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(Error::Config {
-                file: file.into(),
-                msg: format!(
-                    "env.policy_dt_s = {} must be a whole multiple of sim.dt_s = {}",
-                    e.policy_dt_s, self.sim.dt_s
-                ),
-            });
-        }
+        check_whole_multiple(
+            file,
+            ("env.policy_dt_s", e.policy_dt_s),
+            ("sim.dt_s", self.sim.dt_s),
+        )?;
         check_range(file, "env.f_max_hz", e.f_max_hz, 0.0, 50.0)?;
         check_range(file, "env.pos_scale_rad", e.pos_scale_rad, 0.0, 3.2)?;
         if let Some(v) = e.increment_speed_rad_s {
@@ -996,17 +1006,11 @@ impl Config {
                 e.policy_dt_s,
                 3600.0,
             )?;
-            let steps = resample_s / e.policy_dt_s;
-            if (steps - steps.round()).abs() > 1e-6 {
-                return Err(Error::Config {
-                    file: file.into(),
-                    msg: format!(
-                        "env.command.resample_s = {resample_s} must be a whole multiple of \
-                         env.policy_dt_s = {}",
-                        e.policy_dt_s
-                    ),
-                });
-            }
+            check_whole_multiple(
+                file,
+                ("env.command.resample_s", resample_s),
+                ("env.policy_dt_s", e.policy_dt_s),
+            )?;
         }
         check_range(file, "env.push.interval_s", e.push.interval_s, 0.01, 3600.0)?;
         check_range(
