@@ -50,6 +50,13 @@ pub struct PpoConfig {
     /// only (rsl_rl's symmetry loss; [`crate::env::mirror`]). 0 = off (the paper's PPO).
     #[serde(skip_serializing_if = "is_zero")]
     pub mirror_loss_coef: f64,
+    /// Upper bound on every action σ (none: unbounded): after each optimiser step the
+    /// learned log σ is clamped to ln of it (a projection). The deployed policy acts with
+    /// its mean, and through the action clips (RG frequency in [0, f_max], joint steps in
+    /// [−1, 1]) a wide σ makes the sampled actions' mean effect differ from the mean
+    /// action's; a smaller bound late in training brings the two together.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub action_std_max: Option<f64>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -62,6 +69,9 @@ fn is_zero_per_role(v: &PerRole<f64>) -> bool {
 
 /// Largest |command| a config or schedule may ask for (m/s, rad/s).
 const COMMAND_LIMIT: f64 = 10.0;
+/// Range of an action σ a config or schedule may set (initial or bound).
+const ACTION_STD_MIN: f64 = 1e-4;
+const ACTION_STD_LIMIT: f64 = 10.0;
 
 impl Default for PpoConfig {
     fn default() -> Self {
@@ -85,6 +95,7 @@ impl Default for PpoConfig {
             init_std: 1.0,
             init_std_rg: None,
             mirror_loss_coef: 0.0,
+            action_std_max: None,
         }
     }
 }
@@ -883,6 +894,12 @@ impl Config {
             ("entropy_coef", &s.entropy_coef, 0.0, 1.0),
             ("learning_rate", &s.learning_rate, 1e-7, 1.0),
             ("mirror_loss_coef", &s.mirror_loss_coef, 0.0, 100.0),
+            (
+                "action_std_max",
+                &s.action_std_max,
+                ACTION_STD_MIN,
+                ACTION_STD_LIMIT,
+            ),
             ("command_vx_max", &s.command_vx_max, vx_min, COMMAND_LIMIT),
             ("command_vy", &s.command_vy, 0.0, COMMAND_LIMIT),
             ("command_wz", &s.command_wz, 0.0, COMMAND_LIMIT),
@@ -932,6 +949,9 @@ impl Config {
         set(&mut c.ppo.entropy_coef, &s.entropy_coef);
         set(&mut c.ppo.learning_rate, &s.learning_rate);
         set(&mut c.ppo.mirror_loss_coef, &s.mirror_loss_coef);
+        if let Some(curve) = &s.action_std_max {
+            c.ppo.action_std_max = Some(curve.at(x));
+        }
         for (name, curve) in &s.reward_weights {
             c.reward.weights.set(name, curve.at(x));
         }
@@ -1134,9 +1154,24 @@ impl PpoConfig {
         check_range(file, "ppo.gamma", p.gamma, 0.0, 1.0)?;
         check_range(file, "ppo.lambda", p.lambda, 0.0, 1.0)?;
         check_range(file, "ppo.reward_scale", p.reward_scale, 1e-6, 1e6)?;
-        check_range(file, "ppo.init_std", p.init_std, 1e-4, 10.0)?;
+        check_range(
+            file,
+            "ppo.init_std",
+            p.init_std,
+            ACTION_STD_MIN,
+            ACTION_STD_LIMIT,
+        )?;
         if let Some(s) = p.init_std_rg {
-            check_range(file, "ppo.init_std_rg", s, 1e-4, 10.0)?;
+            check_range(file, "ppo.init_std_rg", s, ACTION_STD_MIN, ACTION_STD_LIMIT)?;
+        }
+        if let Some(s) = p.action_std_max {
+            check_range(
+                file,
+                "ppo.action_std_max",
+                s,
+                ACTION_STD_MIN,
+                ACTION_STD_LIMIT,
+            )?;
         }
         check_range(file, "ppo.mirror_loss_coef", p.mirror_loss_coef, 0.0, 100.0)?;
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
@@ -1339,6 +1374,28 @@ mod tests {
             !toml::to_string(&Config::default())
                 .unwrap()
                 .contains("schedule")
+        );
+    }
+
+    #[test]
+    fn an_action_std_bound_is_scheduled_checked_and_left_out_when_absent() {
+        let text = "[schedule]\naction_std_max = [[1e6, 1.0], [3e6, 0.2]]\n";
+        let c = Config::parse(text, "s.toml").unwrap();
+        assert_eq!(c.ppo.action_std_max, None);
+        assert_eq!(c.at(0.0).ppo.action_std_max, Some(1.0));
+        // 1.0 → 0.2 over 2 M env steps: 0.6 at 2 M (by hand).
+        assert!((c.at(2e6).ppo.action_std_max.unwrap() - 0.6).abs() < 1e-12);
+        assert_eq!(c.at(5e6).ppo.action_std_max, Some(0.2));
+        let e = |s: &str| Config::parse(s, "b.toml").unwrap_err().to_string();
+        assert!(e("[ppo]\naction_std_max = 0.0\n").contains("ppo.action_std_max = 0"));
+        assert!(
+            e("[schedule]\naction_std_max = [[0, 20.0]]\n")
+                .contains("schedule.action_std_max: point 0: value 20")
+        );
+        assert!(
+            !toml::to_string(&Config::default())
+                .unwrap()
+                .contains("action_std_max")
         );
     }
 

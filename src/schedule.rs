@@ -102,6 +102,9 @@ pub struct Schedule {
     pub learning_rate: Option<Curve>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mirror_loss_coef: Option<Curve>,
+    /// The bound on every action σ (`ppo.action_std_max`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub action_std_max: Option<Curve>,
     /// Reward weights by term name ([`crate::reward::TERMS`]).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub reward_weights: BTreeMap<String, Curve>,
@@ -133,6 +136,7 @@ impl Schedule {
             && self.entropy_coef.is_none()
             && self.learning_rate.is_none()
             && self.mirror_loss_coef.is_none()
+            && self.action_std_max.is_none()
             && self.reward_weights.is_empty()
             && self.command_vx_max.is_none()
             && self.command_vy.is_none()

@@ -320,3 +320,37 @@ fn ppo_learns_to_bring_a_point_mass_to_rest_at_the_origin() {
         "learned too little: {before} → {after}"
     );
 }
+
+/// `ppo.action_std_max` bounds σ through an update: an entropy bonus strong enough to widen
+/// σ past the bound (checked without it) leaves every σ at the bound with it.
+#[test]
+fn an_update_keeps_sigma_within_action_std_max() {
+    let run = |std_max: Option<f64>| {
+        let (mut ac, buf) = small_batch();
+        let cfg = PpoConfig {
+            entropy_coef: 1.0,
+            learning_rate: 1e-2,
+            desired_kl: 0.0,
+            action_std_max: std_max,
+            ..PpoConfig::default()
+        };
+        let mut opt = Adam::new(cfg.learning_rate as f32, &ac.param_sizes());
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        update(&mut ac, &mut opt, &buf, &cfg, None, &mut rng, Par::Seq);
+        ac.head
+            .log_std
+            .iter()
+            .map(|l| l.exp())
+            .collect::<Vec<f32>>()
+    };
+    let free = run(None);
+    assert!(
+        free.iter().all(|&s| s > 0.65),
+        "the bonus widens σ from 0.6: {free:?}"
+    );
+    let bounded = run(Some(0.62));
+    assert!(
+        bounded.iter().all(|&s| (s - 0.62).abs() < 1e-6),
+        "σ held at the bound: {bounded:?}"
+    );
+}

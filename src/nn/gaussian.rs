@@ -59,10 +59,33 @@ impl<T: Scalar> GaussianHead<T> {
         }
     }
 
+    /// Clamps every σ to at most `std_max` (a projection of log σ onto (−∞, ln std_max]).
+    pub fn bound_std(&mut self, std_max: f64) {
+        let cap = T::from(std_max.ln()).expect("f64 converts");
+        self.log_std.iter_mut().for_each(|l| *l = l.min(cap));
+    }
+
     /// A sample μ + σ·ε for standard-normal `eps`.
     pub fn sample(&self, mean: &[T], eps: &[T], out: &mut [T]) {
         for i in 0..self.dim() {
             out[i] = mean[i] + self.log_std[i].exp() * eps[i];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bound_std_clamps_only_the_wider_sigmas() {
+        let mut h = GaussianHead::<f64> {
+            log_std: vec![1.0f64.ln(), 0.2f64.ln(), 0.5f64.ln()],
+        };
+        h.bound_std(0.5);
+        let std: Vec<f64> = h.log_std.iter().map(|l| l.exp()).collect();
+        assert!((std[0] - 0.5).abs() < 1e-12, "{std:?}");
+        assert!((std[1] - 0.2).abs() < 1e-12, "{std:?}");
+        assert!((std[2] - 0.5).abs() < 1e-12, "{std:?}");
     }
 }

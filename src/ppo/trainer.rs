@@ -316,6 +316,10 @@ pub fn train_with(
     while state.iteration < total {
         let it = state.iteration + 1;
         let now = scheduled(&cfg, &state, &mut venv, &mut adam);
+        if let Some(std_max) = now.ppo.action_std_max {
+            // The rollout acts with the bound in force (it may have fallen since the update).
+            ac.head.bound_std(std_max);
+        }
         let t0 = Instant::now();
         let Sums {
             term_sums,

@@ -299,6 +299,9 @@ pub fn update(
                 }
             }
             opt.step(&mut ac.params_mut(), &g.bufs());
+            if let Some(std_max) = cfg.action_std_max {
+                ac.head.bound_std(std_max);
+            }
             stats.policy_loss += loss.policy;
             stats.value_loss += loss.value;
             stats.entropy += loss.entropy;
