@@ -1154,24 +1154,15 @@ impl PpoConfig {
         check_range(file, "ppo.gamma", p.gamma, 0.0, 1.0)?;
         check_range(file, "ppo.lambda", p.lambda, 0.0, 1.0)?;
         check_range(file, "ppo.reward_scale", p.reward_scale, 1e-6, 1e6)?;
-        check_range(
-            file,
-            "ppo.init_std",
-            p.init_std,
-            ACTION_STD_MIN,
-            ACTION_STD_LIMIT,
-        )?;
-        if let Some(s) = p.init_std_rg {
-            check_range(file, "ppo.init_std_rg", s, ACTION_STD_MIN, ACTION_STD_LIMIT)?;
-        }
-        if let Some(s) = p.action_std_max {
-            check_range(
-                file,
-                "ppo.action_std_max",
-                s,
-                ACTION_STD_MIN,
-                ACTION_STD_LIMIT,
-            )?;
+        let stds = [
+            ("ppo.init_std", Some(p.init_std)),
+            ("ppo.init_std_rg", p.init_std_rg),
+            ("ppo.action_std_max", p.action_std_max),
+        ];
+        for (key, std) in stds {
+            if let Some(s) = std {
+                check_range(file, key, s, ACTION_STD_MIN, ACTION_STD_LIMIT)?;
+            }
         }
         check_range(file, "ppo.mirror_loss_coef", p.mirror_loss_coef, 0.0, 100.0)?;
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
