@@ -183,9 +183,11 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
     };
     let mut jobs = Vec::new();
     let mut configs = Vec::new();
-    for &mode in &modes {
-        for &seed in &spec.seeds {
-            for variant in 0..spec.variants {
+    // Seed and variant outermost, mode innermost: jobs run in this order, so a study
+    // stopped part-way has about as many finished jobs in every mode.
+    for &seed in &spec.seeds {
+        for variant in 0..spec.variants {
+            for &mode in &modes {
                 let mut cfg = spec.config.clone();
                 if !spec.modes.is_empty() {
                     cfg.env.mode = mode;
@@ -490,14 +492,26 @@ mod tests {
         s.modes = vec![ActionMode::Pos, ActionMode::RhyInc];
         let (m, cfgs) = plan(&s).unwrap();
         assert_eq!(m.jobs.len(), 6);
-        assert_eq!(m.jobs[0].name, "pos_s0");
-        assert_eq!(m.jobs[5].name, "rhy_inc_s2");
+        // Seed-major, so that every mode has its first seeds done first.
+        let names: Vec<&str> = m.jobs.iter().map(|j| j.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "pos_s0",
+                "rhy_inc_s0",
+                "pos_s1",
+                "rhy_inc_s1",
+                "pos_s2",
+                "rhy_inc_s2"
+            ]
+        );
         assert_eq!(cfgs[0].env.mode, ActionMode::Pos);
         assert_eq!(cfgs[0].reward.c, [0.6, 1.2, 1.2, 7.5]);
-        assert_eq!(cfgs[4].env.seed, 1);
-        assert_eq!(cfgs[4].ppo.iterations, 50);
+        assert_eq!(cfgs[3].env.seed, 1);
+        assert_eq!(cfgs[3].env.mode, ActionMode::RhyInc);
+        assert_eq!(cfgs[3].ppo.iterations, 50);
         assert_eq!(
-            m.jobs[4].command,
+            m.jobs[3].command,
             "rhyloc train --config sweeps/x/configs/rhy_inc_s1.toml --out sweeps/x/runs/rhy_inc_s1 --quiet --continue --eval-every 0 --iterations 50"
         );
     }
