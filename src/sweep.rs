@@ -71,6 +71,40 @@ pub struct Job {
     pub command: String,
 }
 
+/// A finished job's verdict as `rhyloc eval --sweep` measured it, kept in the job's run
+/// folder (`runs/NAME/verdict.json`): with it the run's checkpoints may be deleted (or left
+/// on the machine that trained them) and the study still tabulates and continues.
+pub const KEPT_VERDICT: &str = "verdict.json";
+
+/// The iterations of the checkpoint whose verdict `run/verdict.json` keeps, if there is
+/// such a file; an unreadable one is an error naming it (never a reason to retrain).
+pub fn kept_verdict_iteration(run: &Path) -> Result<Option<usize>, Error> {
+    let path = run.join(KEPT_VERDICT);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = crate::files::read_text(&path, "cannot read the kept verdict")?;
+    let bad = |msg: String| Error::Config {
+        file: path.display().to_string(),
+        msg,
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let it = v
+        .get("iteration")
+        .and_then(serde_json::Value::as_u64)
+        .ok_or_else(|| bad("no `iteration` (a whole number) in the kept verdict".into()))?;
+    Ok(Some(it as usize))
+}
+
+/// A job whose checkpoint is gone but whose kept verdict is of its full iterations: it is
+/// finished and evaluated, and training it again would start it afresh.
+pub fn kept_without_checkpoint(job: &Job) -> Result<bool, Error> {
+    if job.run.join("last.safetensors").exists() {
+        return Ok(false);
+    }
+    Ok(kept_verdict_iteration(&job.run)?.is_some_and(|it| it >= job.iterations))
+}
+
 /// `DIR/sweep.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -330,6 +364,8 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, Error> {
 pub struct JobOutcome {
     pub name: String,
     pub ok: bool,
+    /// Not run: its checkpoint is gone and its kept verdict is of its full iterations.
+    pub kept: bool,
     pub exit_code: Option<i32>,
     pub log: PathBuf,
     pub wall_s: f64,
@@ -399,7 +435,8 @@ fn spawn(job: &Job, log: &Path, slot: usize, slots: usize) -> Result<Child, Erro
 /// Runs the jobs of `manifest`, `parallel` at a time (each on its share of the CPUs), with
 /// each job's output in `dir/logs/NAME.log`. Every job runs even if one fails; the outcomes
 /// say which did. The job lines continue an interrupted run and return at once for a
-/// finished one (`train --continue`), so running a sweep again completes it.
+/// finished one (`train --continue`), so running a sweep again completes it; a job kept
+/// only as its verdict ([`kept_without_checkpoint`]) is not started.
 pub fn run_jobs(
     manifest: &Manifest,
     dir: &Path,
@@ -418,6 +455,18 @@ pub fn run_jobs(
     loop {
         while running.len() < parallel {
             let Some(job) = pending.next() else { break };
+            if kept_without_checkpoint(job)? {
+                outcomes.push(JobOutcome {
+                    name: job.name.clone(),
+                    ok: true,
+                    kept: true,
+                    exit_code: None,
+                    log: logs.join(format!("{}.log", job.name)),
+                    wall_s: 0.0,
+                });
+                on_done(outcomes.last().expect("just pushed"), outcomes.len(), total);
+                continue;
+            }
             let used: Vec<usize> = running.iter().map(|r| r.0).collect();
             let slot = (0..parallel).find(|s| !used.contains(s)).unwrap_or(0);
             let log = logs.join(format!("{}.log", job.name));
@@ -439,6 +488,7 @@ pub fn run_jobs(
                 let o = JobOutcome {
                     name: job.name.clone(),
                     ok: status.success(),
+                    kept: false,
                     exit_code: status.code(),
                     log,
                     wall_s: t0.elapsed().as_secs_f64(),

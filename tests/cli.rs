@@ -1392,6 +1392,66 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     assert_eq!(experiments, [experiment, experiment, "one"], "{v}");
     assert_eq!(v["modes"][2]["unfinished"], 0, "{v}");
 
+    // A finished job's verdict is kept beside its run: with the run's checkpoints deleted
+    // the table reads the same row from it, and running the sweep again does not train the
+    // job afresh.
+    let one_dir = one.to_str().unwrap();
+    let run3 = one.join("runs/rhy_inc_s3");
+    let row_of = |args: &[&str]| -> serde_json::Value {
+        let r = succeeds(args);
+        let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        v["rows"][0].clone()
+    };
+    let measured = row_of(&["eval", "--sweep", one_dir, "--json"]);
+    assert_eq!(measured["kept"], false, "{measured}");
+    assert!(run3.join("verdict.json").exists());
+    assert_eq!(measured["legs"].as_array().unwrap().len(), 4, "{measured}");
+    std::fs::remove_file(run3.join("last.safetensors")).unwrap();
+    std::fs::remove_file(run3.join("policy.safetensors")).ok();
+    std::fs::remove_dir_all(run3.join("checkpoints")).ok();
+    let kept = row_of(&["eval", "--sweep", one_dir, "--json"]);
+    assert_eq!(kept["kept"], true, "{kept}");
+    for key in [
+        "iteration",
+        "verdict",
+        "leg",
+        "trot_score",
+        "pattern",
+        "pairs",
+        "legs",
+        "e_vx",
+        "e_wz",
+    ] {
+        assert_eq!(kept[key], measured[key], "{key}: {kept} / {measured}");
+    }
+    let runs_csv = std::fs::read_to_string(one.join("sweep_runs.csv")).unwrap();
+    let header: Vec<&str> = runs_csv.lines().next().unwrap().split(',').collect();
+    let cells: Vec<&str> = runs_csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(header.len(), cells.len(), "{runs_csv}");
+    let col = |name: &str| cells[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("verdict"), measured["verdict"].as_str().unwrap());
+    assert_eq!(col("pattern"), measured["pattern"].as_str().unwrap());
+    assert_eq!(
+        col("touchdowns_RL"),
+        measured["legs"][3]["touchdowns"].to_string()
+    );
+    let metrics_before = std::fs::read(run3.join("metrics.csv")).unwrap();
+    let r = succeeds(&as_str(&run));
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 kept, not run"),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(!run3.join("last.safetensors").exists(), "not retrained");
+    assert_eq!(
+        std::fs::read(run3.join("metrics.csv")).unwrap(),
+        metrics_before
+    );
+    // A kept verdict that cannot be read is named, never a reason to retrain over it.
+    std::fs::write(run3.join("verdict.json"), "{").unwrap();
+    fails_with(&as_str(&run), "verdict.json");
+    fails_with(&["eval", "--sweep", one_dir], "verdict.json");
+
     fails_with(
         &[
             "sweep",

@@ -115,13 +115,21 @@ pub fn run(args: Args) -> Result<(), Error> {
     );
     if run {
         let outcomes = rhyloc::sweep::run_jobs(&manifest, &out, jobs, |o, k, n| {
-            eprintln!(
-                "rhyloc: job {k}/{n} {} {} after {:.0} s (log {})",
-                o.name,
-                if o.ok { "done" } else { "FAILED" },
-                o.wall_s,
-                o.log.display()
-            );
+            if o.kept {
+                eprintln!(
+                    "rhyloc: job {k}/{n} {} kept, not run (no checkpoint; the verdict in its run folder's {} is of its full iterations)",
+                    o.name,
+                    rhyloc::sweep::KEPT_VERDICT
+                );
+            } else {
+                eprintln!(
+                    "rhyloc: job {k}/{n} {} {} after {:.0} s (log {})",
+                    o.name,
+                    if o.ok { "done" } else { "FAILED" },
+                    o.wall_s,
+                    o.log.display()
+                );
+            }
         })?;
         let failed: Vec<String> = outcomes
             .iter()

@@ -89,10 +89,24 @@ pub fn run(args: Args) -> Result<(), Error> {
                 .profile
                 .apply_config(&mut config, &model, Some(&text), &file)?;
             let last = out.join("last.safetensors");
+            let total = iterations.unwrap_or(config.ppo.iterations);
+            // A sweep job whose checkpoints are gone but whose verdict `eval --sweep` kept.
+            let kept = match continue_run && !last.exists() {
+                true => rhyloc::sweep::kept_verdict_iteration(&out)?,
+                false => None,
+            };
             match init {
                 Some(from) => Start::Init { config, from },
+                None if kept.is_some_and(|it| it >= total) => {
+                    eprintln!(
+                        "rhyloc: {} is trained and evaluated (its {} keeps the verdict of iteration {}; its checkpoints are gone): nothing to do",
+                        out.display(),
+                        rhyloc::sweep::KEPT_VERDICT,
+                        kept.unwrap_or(0)
+                    );
+                    return Ok(());
+                }
                 None if continue_run && last.exists() => {
-                    let total = iterations.unwrap_or(config.ppo.iterations);
                     match continued(&config, seed, &last, total)? {
                         Some(done) => {
                             eprintln!(

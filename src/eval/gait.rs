@@ -5,7 +5,7 @@
 //! footfall pattern the legs keep (trot, pace, bound), from how their contacts line up in
 //! pairs.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::robot::{LEG_NAMES, NUM_LEGS};
 
@@ -58,7 +58,7 @@ impl Verdict {
 
 /// The share of the time both legs of a pair are in the same state (both down or both
 /// up), averaged over the two pairs of each kind.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairAgreement {
     /// FR–FL and RR–RL: together in a bound (or a pronk).
     pub lateral: f64,

@@ -8,18 +8,18 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::figures::{gait_episode, read_run};
-use super::gait::Verdict;
+use super::gait::{GaitReport, PairAgreement, Verdict};
 use super::plot::{BarSeries, Bars, save_bars_png};
 use super::trot_score;
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::files::write_atomic;
 use crate::policy::Policy;
-use crate::robot::RobotModel;
-use crate::sweep::{Job, read_manifest};
+use crate::robot::{LEG_NAMES, RobotModel};
+use crate::sweep::{Job, KEPT_VERDICT, kept_verdict_iteration, read_manifest};
 
 /// The verdict of a job without its final checkpoint.
 pub const UNFINISHED: &str = "unfinished";
@@ -47,6 +47,78 @@ pub struct SweepRow {
     /// The failing leg, if one failed.
     pub leg: Option<String>,
     pub trot_score: f64,
+    /// The footfall pattern (`trot`, `pace`, `bound`, `pronk or stand`, `mixed`; empty if
+    /// unfinished), the pairs' agreement it is read from, and each leg's duty factor and
+    /// touchdowns in the gait episode.
+    pub pattern: String,
+    pub pairs: Option<PairAgreement>,
+    pub legs: Vec<LegFootfall>,
+    /// The verdict came from the run's kept `verdict.json`, its checkpoint being gone.
+    pub kept: bool,
+}
+
+/// One leg's footfalls in the gait episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegFootfall {
+    pub leg: String,
+    /// Share of the episode in contact.
+    pub duty_factor: f64,
+    pub touchdowns: usize,
+}
+
+/// What `eval --sweep` keeps of a finished job in `runs/NAME/verdict.json`: the verdict of
+/// its final checkpoint, so the table needs the checkpoint no more.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct KeptVerdict {
+    /// Iterations of the checkpoint it was measured on.
+    iteration: usize,
+    verdict: String,
+    leg: Option<String>,
+    trot_score: f64,
+    pattern: String,
+    pairs: PairAgreement,
+    legs: Vec<LegFootfall>,
+}
+
+impl KeptVerdict {
+    fn of(iteration: usize, g: &GaitReport, trot_score: f64) -> Self {
+        KeptVerdict {
+            iteration,
+            verdict: g.verdict.name().into(),
+            leg: g.leg.map(str::to_string),
+            trot_score,
+            pattern: g.pattern.into(),
+            pairs: g.pairs,
+            legs: g
+                .legs
+                .iter()
+                .map(|l| LegFootfall {
+                    leg: l.leg.into(),
+                    duty_factor: l.duty_factor,
+                    touchdowns: l.touchdowns,
+                })
+                .collect(),
+        }
+    }
+
+    fn read(run: &Path) -> Result<Self, Error> {
+        let path = run.join(KEPT_VERDICT);
+        let text = crate::files::read_text(&path, "cannot read the kept verdict")?;
+        serde_json::from_str(&text).map_err(|e| Error::Config {
+            file: path.display().to_string(),
+            msg: e.to_string(),
+        })
+    }
+
+    fn apply(self, row: &mut SweepRow) {
+        row.iteration = self.iteration;
+        row.verdict = self.verdict;
+        row.leg = self.leg;
+        row.trot_score = self.trot_score;
+        row.pattern = self.pattern;
+        row.pairs = Some(self.pairs);
+        row.legs = self.legs;
+    }
 }
 
 /// Successes and failures of one mode in one experiment.
@@ -223,7 +295,9 @@ fn experiment_name(dir: &Path) -> String {
 }
 
 /// The gait verdict of one job's final checkpoint, or `unfinished` if it has none with the
-/// job's iterations yet.
+/// job's iterations yet. A finished job's verdict is kept in `runs/NAME/verdict.json`; a
+/// job whose checkpoint is gone is read from that file (its tracking errors from its
+/// `tracking.csv`).
 fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<SweepRow, Error> {
     let mut row = SweepRow {
         experiment: experiment.to_string(),
@@ -239,9 +313,23 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
         verdict: UNFINISHED.into(),
         leg: None,
         trot_score: f64::NAN,
+        pattern: String::new(),
+        pairs: None,
+        legs: Vec::new(),
+        kept: false,
     };
+    if let Ok((_, track)) = read_run(&job.run)
+        && let Some(last) = track.last()
+    {
+        row.e_vx = last.e_vx;
+        row.e_wz = last.e_wz;
+    }
     let ckpt = job.run.join("last.safetensors");
     if !ckpt.exists() {
+        if kept_verdict_iteration(&job.run)?.is_some_and(|it| it >= job.iterations) {
+            KeptVerdict::read(&job.run)?.apply(&mut row);
+            row.kept = true;
+        }
         return Ok(row);
     }
     let policy = Policy::load(&ckpt)?;
@@ -252,25 +340,24 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
         ));
     }
     row.iteration = policy.iteration;
-    if let Ok((_, track)) = read_run(&job.run)
-        && let Some(last) = track.last()
-    {
-        row.e_vx = last.e_vx;
-        row.e_wz = last.e_wz;
-    }
     if policy.iteration < job.iterations {
         return Ok(row);
     }
     let (g, tr) = gait_episode(&policy, model);
-    row.verdict = g.verdict.name().into();
-    row.leg = g.leg.map(str::to_string);
-    row.trot_score = trot_score(&tr.contacts);
+    let kept = KeptVerdict::of(policy.iteration, &g, trot_score(&tr.contacts));
+    let json = serde_json::to_string_pretty(&kept).expect("serialisable");
+    write_atomic(&job.run.join(KEPT_VERDICT), json.as_bytes())?;
+    kept.apply(&mut row);
     Ok(row)
 }
 
 fn runs_csv(rows: &[SweepRow]) -> String {
-    let mut runs = String::from(
-        "experiment,name,mode,seed,variant,weights,iteration,e_vx,e_wz,verdict,leg,trot_score\n",
+    let per_leg = |what: &str| LEG_NAMES.map(|l| format!("{what}_{l}")).join(",");
+    let mut runs = format!(
+        "experiment,name,mode,seed,variant,weights,iteration,e_vx,e_wz,verdict,leg,trot_score,\
+         pattern,diagonal,lateral,same_side,{},{}\n",
+        per_leg("duty"),
+        per_leg("touchdowns")
     );
     for r in rows {
         let weights: Vec<String> = r
@@ -281,9 +368,17 @@ fn runs_csv(rows: &[SweepRow]) -> String {
                 None => format!("w{t}={w:.5}"),
             })
             .collect();
+        let pairs = r.pairs.map_or(",,".into(), |p| {
+            format!("{:.3},{:.3},{:.3}", p.diagonal, p.lateral, p.same_side)
+        });
+        // In LEG_NAMES order whatever order the file listed them in; blank if unfinished.
+        let leg = |l: &str| r.legs.iter().find(|f| f.leg == l);
+        let duty =
+            LEG_NAMES.map(|l| leg(l).map_or(String::new(), |f| format!("{:.3}", f.duty_factor)));
+        let downs = LEG_NAMES.map(|l| leg(l).map_or(String::new(), |f| f.touchdowns.to_string()));
         let _ = writeln!(
             runs,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{},{},{:.3},{},{},{},{}",
             r.experiment,
             r.name,
             r.mode,
@@ -295,7 +390,11 @@ fn runs_csv(rows: &[SweepRow]) -> String {
             r.e_wz,
             r.verdict,
             r.leg.as_deref().unwrap_or(""),
-            r.trot_score
+            r.trot_score,
+            r.pattern,
+            pairs,
+            duty.join(","),
+            downs.join(",")
         );
     }
     runs
