@@ -526,6 +526,24 @@ mod tests {
     }
 
     #[test]
+    fn a_noised_sweep_planned_again_in_its_folder_is_the_same_sweep() {
+        // The noised weights go through sweep.json and back: the second plan must compare
+        // equal to the first bit for bit, or a study could not be continued.
+        let dir = std::env::temp_dir().join(format!("rhyloc-sweep-again-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let mut s = spec();
+        s.out = dir.clone();
+        s.weight_noise = 0.3;
+        s.variants = 10;
+        s.seeds = vec![0];
+        let first = write(&s).unwrap();
+        let again = write(&s).unwrap();
+        assert_eq!(first, again);
+        assert_eq!(read_manifest(&dir).unwrap(), first);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn seeds_parse_as_an_inclusive_range_or_a_list() {
         assert_eq!(parse_seeds("0..9").unwrap(), (0..10).collect::<Vec<_>>());
         assert_eq!(parse_seeds("3,5,8").unwrap(), vec![3, 5, 8]);
