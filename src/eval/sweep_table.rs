@@ -19,7 +19,7 @@ use crate::error::Error;
 use crate::files::write_atomic;
 use crate::policy::Policy;
 use crate::robot::{LEG_NAMES, RobotModel};
-use crate::sweep::{Job, KEPT_VERDICT, kept_verdict_iteration, read_manifest};
+use crate::sweep::{Job, KEPT_VERDICT, read_manifest};
 
 /// The verdict of a job without its final checkpoint.
 pub const UNFINISHED: &str = "unfinished";
@@ -326,9 +326,12 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
     }
     let ckpt = job.run.join("last.safetensors");
     if !ckpt.exists() {
-        if kept_verdict_iteration(&job.run)?.is_some_and(|it| it >= job.iterations) {
-            KeptVerdict::read(&job.run)?.apply(&mut row);
-            row.kept = true;
+        if job.run.join(KEPT_VERDICT).exists() {
+            let kept = KeptVerdict::read(&job.run)?;
+            if kept.iteration >= job.iterations {
+                kept.apply(&mut row);
+                row.kept = true;
+            }
         }
         return Ok(row);
     }
