@@ -22,7 +22,8 @@ pub struct Args {
     pub run: Vec<PathBuf>,
     /// A folder written by `rhyloc sweep` (repeatable, one per experiment): the gait
     /// verdict of every job's final checkpoint, tabulated per experiment and mode
-    /// (sweep.csv, sweep_runs.csv, sweep.png)
+    /// (sweep.csv, sweep_runs.csv, sweep.png); each finished job's verdict is kept in
+    /// runs/NAME/verdict.json, which stands in for its checkpoints once they are deleted
     #[arg(long)]
     pub sweep: Vec<PathBuf>,
     /// Write CSV + PNG figures here (command tracking, gait verdict, foot trajectory,
