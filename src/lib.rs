@@ -58,6 +58,7 @@ pub mod report;
 pub mod reward;
 pub mod rhythm;
 pub mod robot;
+pub mod run_dir;
 pub mod scenario;
 pub mod schedule;
 pub mod sim;

@@ -99,7 +99,7 @@ pub fn kept_verdict_iteration(run: &Path) -> Result<Option<usize>, Error> {
 /// A job whose checkpoint is gone but whose kept verdict is of its full iterations: it is
 /// finished and evaluated, and training it again would start it afresh.
 pub fn kept_without_checkpoint(job: &Job) -> Result<bool, Error> {
-    if job.run.join(crate::ppo::trainer::LAST_CHECKPOINT).exists() {
+    if job.run.join(crate::run_dir::LAST_CHECKPOINT).exists() {
         return Ok(false);
     }
     Ok(kept_verdict_iteration(&job.run)?.is_some_and(|it| it >= job.iterations))

@@ -88,7 +88,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             model
                 .profile
                 .apply_config(&mut config, &model, Some(&text), &file)?;
-            let last = out.join("last.safetensors");
+            let last = out.join(rhyloc::run_dir::LAST_CHECKPOINT);
             let total = iterations.unwrap_or(config.ppo.iterations);
             // A sweep job whose checkpoints are gone but whose verdict `eval --sweep` kept.
             let kept = match continue_run && !last.exists() {

@@ -455,8 +455,8 @@ fn stride_figure(
 }
 
 pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackingRow>), Error> {
-    let cfg = Config::load(&dir.join("config.toml"))?;
-    let path = dir.join("tracking.csv");
+    let cfg = Config::load(&dir.join(crate::run_dir::CONFIG_FILE))?;
+    let path = dir.join(crate::run_dir::TRACKING_FILE);
     let rows: Vec<TrackingRow> =
         crate::files::read_csv(&path, "cannot read the run's tracking errors")?;
     if rows.is_empty() {

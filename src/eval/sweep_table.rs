@@ -324,7 +324,7 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
         row.e_vx = last.e_vx;
         row.e_wz = last.e_wz;
     }
-    let ckpt = job.run.join("last.safetensors");
+    let ckpt = job.run.join(crate::run_dir::LAST_CHECKPOINT);
     if !ckpt.exists() {
         if job.run.join(KEPT_VERDICT).exists() {
             let kept = KeptVerdict::read(&job.run)?;

@@ -23,12 +23,8 @@ use crate::nn::{Activation, Adam};
 use crate::policy::{Policy, RuntimeSpec};
 use crate::reward::{NUM_TERMS, TERM_NAMES};
 use crate::robot::RobotModel;
+use crate::run_dir::{CONFIG_FILE, LAST_CHECKPOINT, METRICS_FILE, POLICY_FILE, TRACKING_FILE};
 use crate::sim::parallel;
-
-/// A run's latest checkpoint, in its output folder.
-pub const LAST_CHECKPOINT: &str = "last.safetensors";
-/// The policy of the latest checkpoint, as a policy file, in the run's output folder.
-pub const POLICY_FILE: &str = "policy.safetensors";
 
 /// Where a run starts from.
 pub enum Start {
@@ -254,15 +250,15 @@ pub fn train_with(
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
     crate::files::create_out_dir(&out.join("checkpoints"))?;
-    let metrics = out.join("metrics.csv");
-    let tracking_csv = out.join("tracking.csv");
+    let metrics = out.join(METRICS_FILE);
+    let tracking_csv = out.join(TRACKING_FILE);
     if resumed {
         crate::files::truncate_csv(&metrics, state.iteration)?;
         crate::files::truncate_csv(&tracking_csv, state.iteration)?;
     }
     let config_text = init_note.unwrap_or_default()
         + &toml::to_string(&cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
-    write_atomic(&out.join("config.toml"), config_text.as_bytes())?;
+    write_atomic(&out.join(CONFIG_FILE), config_text.as_bytes())?;
 
     let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
     rng.set_stream(state.rng_stream);
