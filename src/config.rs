@@ -439,6 +439,10 @@ pub struct EnvConfig {
     pub policy_dt_s: f64,
     /// Largest RG frequency (Hz).
     pub f_max_hz: f64,
+    /// Smallest RG frequency (Hz): the frequency map's floor. 0 is the paper's map, with
+    /// which a policy can stop a leg's RG; a floor keeps every RG turning (a departure).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub f_min_hz: f64,
     /// How each episode starts the legs' RG phases: `uniform` (each leg its own, no gait
     /// built in) or `trot` (the diagonal pairs together, half a cycle apart).
     #[serde(skip_serializing_if = "InitialPhases::is_uniform")]
@@ -471,6 +475,7 @@ impl Default for EnvConfig {
             episode_s: 10.0,
             policy_dt_s: 0.01,
             f_max_hz: 4.0,
+            f_min_hz: 0.0,
             rg_initial_phases: InitialPhases::Uniform,
             pos_scale_rad: 0.5,
             increment_speed_rad_s: None,
@@ -997,6 +1002,7 @@ impl Config {
             ("sim.dt_s", self.sim.dt_s),
         )?;
         check_range(file, "env.f_max_hz", e.f_max_hz, 0.0, 50.0)?;
+        check_range(file, "env.f_min_hz", e.f_min_hz, 0.0, e.f_max_hz)?;
         check_range(file, "env.pos_scale_rad", e.pos_scale_rad, 0.0, 3.2)?;
         if let Some(v) = e.increment_speed_rad_s {
             check_range(file, "env.increment_speed_rad_s", v, 0.1, 1000.0)?;

@@ -42,11 +42,14 @@ pub fn is_stance(phase_rad: f32) -> bool {
     phase_rad < PI
 }
 
-/// Maps a raw policy output o to a frequency f = f_max · clip((o + 1) / 2, 0, 1), so f ≥ 0
-/// always and legs can only move forward through their cycle.
+/// Maps a raw policy output o to a frequency f = f_min + (f_max − f_min) · clip((o + 1) / 2,
+/// 0, 1), so f ≥ f_min ≥ 0 always and legs can only move forward through their cycle. The
+/// paper's map is f_min = 0 (f = f_max · clip(…)), which lets a policy stop a leg's RG; a
+/// floor f_min > 0 keeps every RG turning. With f_min = 0 the result is bit-identical to
+/// the paper's form (0 + x = x and f_max − 0 = f_max exactly).
 #[inline]
-pub fn freq_from_output(o: f32, f_max_hz: f32) -> f32 {
-    f_max_hz * ((o + 1.0) * 0.5).clamp(0.0, 1.0)
+pub fn freq_from_output(o: f32, f_min_hz: f32, f_max_hz: f32) -> f32 {
+    f_min_hz + (f_max_hz - f_min_hz) * ((o + 1.0) * 0.5).clamp(0.0, 1.0)
 }
 
 impl Rhythm {
@@ -79,9 +82,10 @@ impl Rhythm {
     }
 
     /// Eq. 4: φ_t = (φ_{t−1} + 2π f T) mod 2π, with f from the policy's outputs `o`.
-    pub fn step(&mut self, o: &[f32; NUM_LEGS], f_max_hz: f32, dt_s: f32) {
+    /// `f_min_hz`, `f_max_hz`: the frequency map's range (`freq_from_output`).
+    pub fn step(&mut self, o: &[f32; NUM_LEGS], f_min_hz: f32, f_max_hz: f32, dt_s: f32) {
         for ((phase, freq), &o) in self.phase.iter_mut().zip(&mut self.freq_hz).zip(o) {
-            *freq = freq_from_output(o, f_max_hz);
+            *freq = freq_from_output(o, f_min_hz, f_max_hz);
             let p = (*phase + TAU * *freq * dt_s).rem_euclid(TAU);
             // rem_euclid can round up to exactly 2π in f32.
             *phase = if p >= TAU { 0.0 } else { p };
@@ -107,11 +111,32 @@ mod tests {
 
     #[test]
     fn frequency_is_clipped_to_zero_and_f_max() {
-        assert_eq!(freq_from_output(-3.0, 4.0), 0.0);
-        assert_eq!(freq_from_output(-1.0, 4.0), 0.0);
-        assert_eq!(freq_from_output(0.0, 4.0), 2.0);
-        assert_eq!(freq_from_output(1.0, 4.0), 4.0);
-        assert_eq!(freq_from_output(9.0, 4.0), 4.0);
+        assert_eq!(freq_from_output(-3.0, 0.0, 4.0), 0.0);
+        assert_eq!(freq_from_output(-1.0, 0.0, 4.0), 0.0);
+        assert_eq!(freq_from_output(0.0, 0.0, 4.0), 2.0);
+        assert_eq!(freq_from_output(1.0, 0.0, 4.0), 4.0);
+        assert_eq!(freq_from_output(9.0, 0.0, 4.0), 4.0);
+    }
+
+    #[test]
+    fn a_floor_maps_the_output_range_onto_f_min_to_f_max() {
+        // f = 1 + 3·clip((o + 1)/2, 0, 1): o = −1 → 1, o = 0 → 2.5, o = 1 → 4 (by hand).
+        assert_eq!(freq_from_output(-7.0, 1.0, 4.0), 1.0);
+        assert_eq!(freq_from_output(-1.0, 1.0, 4.0), 1.0);
+        assert_eq!(freq_from_output(0.0, 1.0, 4.0), 2.5);
+        assert_eq!(freq_from_output(0.5, 1.0, 4.0), 3.25);
+        assert_eq!(freq_from_output(1.0, 1.0, 4.0), 4.0);
+        assert_eq!(freq_from_output(3.0, 1.0, 4.0), 4.0);
+        // Without a floor the map is the paper's f_max · clip(…), bit for bit.
+        for k in 0..=2000 {
+            let o = -2.0 + k as f32 * 0.002;
+            let paper = 4.0 * ((o + 1.0) * 0.5).clamp(0.0, 1.0);
+            assert_eq!(
+                freq_from_output(o, 0.0, 4.0).to_bits(),
+                paper.to_bits(),
+                "o = {o}"
+            );
+        }
     }
 
     #[test]
@@ -120,7 +145,7 @@ mod tests {
             phase: [0.0, 3.0, 6.2, 1.0],
             freq_hz: [0.0; 4],
         };
-        r.step(&[0.0, 1.0, 1.0, -1.0], 4.0, 0.01);
+        r.step(&[0.0, 1.0, 1.0, -1.0], 0.0, 4.0, 0.01);
         let d2 = TAU * 2.0 * 0.01;
         let d4 = TAU * 4.0 * 0.01;
         assert!((r.phase[0] - d2).abs() < 1e-6);
@@ -142,7 +167,7 @@ mod tests {
             let o: [f32; 4] = std::array::from_fn(|_| rng.random_range(-5.0..5.0));
             // Also enormous f_max and time steps: still in [0, 2π).
             let (f_max, dt) = if k % 7 == 0 { (1e6, 0.37) } else { (4.0, 0.01) };
-            r.step(&o, f_max, dt);
+            r.step(&o, 0.0, f_max, dt);
             for p in r.phase {
                 assert!((0.0..TAU).contains(&p), "phase {p} out of [0, 2π)");
             }

@@ -789,6 +789,7 @@ fn a_resumed_run_takes_set_overrides_from_its_next_iteration() {
         ("ppo.hidden=[64]", "ppo.hidden"),
         ("env.seed=7", "env.seed"),
         ("env.f_max_hz=5.0", "env.f_max_hz"),
+        ("env.f_min_hz=0.5", "env.f_min_hz"),
     ] {
         fails_with(&joined(&base, &["--resume", ck, "--set", set]), key);
     }

@@ -438,7 +438,12 @@ fn mirrored_actions_give_mirrored_observations_in_the_simulator() {
         mir.act.apply(&act_a, &mut act_b);
         for (w, act) in [(&mut a, &act_a), (&mut b, &act_b)] {
             let (rg, joints) = mode.split(act);
-            w.1.step(&rg, p.spec.rg_f_max_hz, p.spec.policy_dt_s as f32);
+            w.1.step(
+                &rg,
+                p.spec.rg_f_min_hz,
+                p.spec.rg_f_max_hz,
+                p.spec.policy_dt_s as f32,
+            );
             w.2 = p.spec.joints.targets(&joints, &w.2);
             w.0.set_q_target(&w.2);
             w.0.step_n(p.physics_steps_per_policy_step);

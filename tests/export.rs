@@ -153,6 +153,40 @@ fn the_graph_is_a_standard_model_with_normaliser_gemm_elu_and_metadata() {
 }
 
 #[test]
+fn a_frequency_floor_is_in_the_metadata_and_absent_without_one() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/rhy_inc.safetensors");
+    let mut policy = rhyloc::policy::Policy::load(&shipped).unwrap();
+    let keys = |p: &rhyloc::policy::Policy| -> std::collections::HashMap<String, String> {
+        rhyloc::export::onnx::metadata(p).into_iter().collect()
+    };
+    let paper = keys(&policy);
+    assert!(!paper.contains_key("rhyloc.rg_f_min_hz"));
+    assert!(paper["rhyloc.rg"].starts_with("f = rg_f_max_hz * clip((o_rg + 1) / 2, 0, 1)"));
+    policy.spec.rg_f_min_hz = 0.75;
+    let floor = keys(&policy);
+    assert_eq!(floor["rhyloc.rg_f_min_hz"], "0.75");
+    assert!(
+        floor["rhyloc.rg"].starts_with(
+            "f = rg_f_min_hz + (rg_f_max_hz - rg_f_min_hz) * clip((o_rg + 1) / 2, 0, 1)"
+        ),
+        "{}",
+        floor["rhyloc.rg"]
+    );
+    // The floor travels in the policy file and comes back.
+    let dir = tmp("floor");
+    let file = dir.join("p.safetensors");
+    policy.save(&file).unwrap();
+    assert_eq!(
+        rhyloc::policy::Policy::load(&file)
+            .unwrap()
+            .spec
+            .rg_f_min_hz,
+        0.75
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_missing_or_misshapen_policy_is_refused_and_nothing_is_written() {
     let dir = tmp("bad");
     let onnx = dir.join("actor.onnx");

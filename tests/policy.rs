@@ -153,6 +153,10 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
         .map(|j| j.split('_').next().unwrap())
         .collect();
     let f_max = meta["rg_f_max_hz"].parse::<f64>().unwrap();
+    // Absent: the paper's map, no floor.
+    let f_min = meta
+        .get("rg_f_min_hz")
+        .map_or(0.0, |v| v.parse::<f64>().unwrap());
     let dq_max = meta["dq_max_rad"].parse::<f64>().unwrap();
     let dt = meta["policy_dt_s"].parse::<f64>().unwrap();
     let (q_ref, lo, hi) = (
@@ -273,7 +277,7 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
             let o = action[k];
             if let Some(l) = name.strip_prefix("rg_freq_") {
                 let i = legs.iter().position(|x| *x == l).unwrap();
-                freq[i] = f_max * ((o + 1.0) / 2.0).clamp(0.0, 1.0);
+                freq[i] = f_min + (f_max - f_min) * ((o + 1.0) / 2.0).clamp(0.0, 1.0);
                 ph[i] = (ph[i] + std::f64::consts::TAU * freq[i] * dt)
                     .rem_euclid(std::f64::consts::TAU);
             } else if let Some(j) = name.strip_prefix("joint_") {

@@ -137,11 +137,19 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
     } else {
         "q_hat = clamp(q_ref_rad + pos_scale_rad * clip(o_joint, -1, 1), q_lower_rad, q_upper_rad)"
     };
-    let rg = if mode.has_rg() {
-        "f = rg_f_max_hz * clip((o_rg + 1) / 2, 0, 1) Hz per leg; \
-         phase = (phase + 2*pi*f*policy_dt_s) mod 2*pi; the leg is in stance while phase < pi"
-    } else {
-        "none (this mode has no rhythm generator)"
+    // The paper's frequency map, or (with a floor, then also given as rg_f_min_hz) the
+    // map onto [rg_f_min_hz, rg_f_max_hz].
+    let phase = "phase = (phase + 2*pi*f*policy_dt_s) mod 2*pi; \
+                 the leg is in stance while phase < pi";
+    let rg = match (mode.has_rg(), spec.rg_f_min_hz > 0.0) {
+        (false, _) => "none (this mode has no rhythm generator)".to_string(),
+        (true, false) => {
+            format!("f = rg_f_max_hz * clip((o_rg + 1) / 2, 0, 1) Hz per leg; {phase}")
+        }
+        (true, true) => format!(
+            "f = rg_f_min_hz + (rg_f_max_hz - rg_f_min_hz) * clip((o_rg + 1) / 2, 0, 1) Hz \
+             per leg; {phase}"
+        ),
     };
     let a = &spec.actuator;
     let mut entries: Vec<(&str, String)> = vec![
@@ -179,7 +187,7 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
             "initial_state",
             initial_state(spec.rg_initial_phases).into(),
         ),
-        ("rg", rg.into()),
+        ("rg", rg),
         ("rg_f_max_hz", spec.rg_f_max_hz.to_string()),
         ("joint_targets", targets.into()),
         ("dq_max_rad", j.dq_max_rad.to_string()),
@@ -224,6 +232,9 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         ("iteration", policy.iteration.to_string()),
         ("env_steps", policy.env_steps.to_string()),
     ];
+    if spec.rg_f_min_hz > 0.0 {
+        entries.push(("rg_f_min_hz", spec.rg_f_min_hz.to_string()));
+    }
     if let Some(profile) = &spec.robot_profile {
         // The whole profile (TOML): pose, gains, limits of a robot other than the bundled one.
         entries.push(("robot_profile", profile.clone()));

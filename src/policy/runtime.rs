@@ -65,8 +65,12 @@ impl PolicyRuntime {
     pub fn apply(&mut self, spec: &RuntimeSpec, action: &[f32]) -> &[f32; NUM_JOINTS] {
         let (rg_out, joint_out) = spec.mode().split(action);
         if spec.mode().has_rg() {
-            self.rhythm
-                .step(&rg_out, spec.rg_f_max_hz, spec.policy_dt_s as f32);
+            self.rhythm.step(
+                &rg_out,
+                spec.rg_f_min_hz,
+                spec.rg_f_max_hz,
+                spec.policy_dt_s as f32,
+            );
         }
         self.q_hat = spec.joints.targets(&joint_out, &self.q_hat);
         &self.q_hat

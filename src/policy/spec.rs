@@ -35,8 +35,12 @@ pub struct RuntimeSpec {
     pub joint_names: Vec<String>,
     /// Action layout, how outputs become targets, q_ref and the joint limits (rad).
     pub joints: JointCommand,
-    /// f = f_max · clip((o + 1)/2, 0, 1) for each RG output o (Hz); unused without RG.
+    /// f = f_min + (f_max − f_min) · clip((o + 1)/2, 0, 1) for each RG output o (Hz); unused
+    /// without RG.
     pub rg_f_max_hz: f32,
+    /// The frequency map's floor (Hz); 0, the paper's map, is left out of policy files.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rg_f_min_hz: f32,
     /// How the RG's phases start (policy files from before it: uniform).
     #[serde(default, skip_serializing_if = "InitialPhases::is_uniform")]
     pub rg_initial_phases: InitialPhases,
@@ -84,6 +88,7 @@ impl RuntimeSpec {
                 q_upper: hi.map(|v| v as f32),
             },
             rg_f_max_hz: e.f_max_hz as f32,
+            rg_f_min_hz: e.f_min_hz as f32,
             rg_initial_phases: e.rg_initial_phases,
             policy_dt_s: e.policy_dt_s,
             physics_dt_s: cfg.sim.dt_s,
@@ -161,4 +166,9 @@ impl RuntimeSpec {
 /// it keep their bytes), its TOML otherwise.
 fn stored_profile(profile: &RobotProfile) -> Option<String> {
     (*profile != RobotProfile::bundled()).then(|| profile.to_toml())
+}
+
+/// Serde: a zero float is left out (the field's default).
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }

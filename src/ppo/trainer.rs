@@ -194,6 +194,7 @@ fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error
         key_pair("sim", &cfg.sim, &from.sim),
         key_pair("env.policy_dt_s", &e.policy_dt_s, &f.policy_dt_s),
         key_pair("env.f_max_hz", &e.f_max_hz, &f.f_max_hz),
+        key_pair("env.f_min_hz", &e.f_min_hz, &f.f_min_hz),
         key_pair("env.pos_scale_rad", &e.pos_scale_rad, &f.pos_scale_rad),
         key_pair(
             "env.increment_speed_rad_s",
