@@ -1276,6 +1276,16 @@ mod tests {
             e,
             "c.toml: env.hills_fraction = 1.5 is out of range; allowed 0 ..= 1"
         );
+        // The frequency floor may not exceed f_max (4 Hz by default), nor be negative.
+        let e = Config::parse("[env]\nf_min_hz = 5.0\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "c.toml: env.f_min_hz = 5 is out of range; allowed 0 ..= 4"
+        );
+        assert!(Config::parse("[env]\nf_min_hz = -0.5\n", "c.toml").is_err());
+        assert!(Config::parse("[env]\nf_min_hz = 1.0\n", "c.toml").is_ok());
         let e = Config::parse("[env.command]\nvx = [2.0, 0.3]\n", "c.toml")
             .unwrap_err()
             .to_string();
