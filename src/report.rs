@@ -9,6 +9,14 @@ pub trait Report: Serialize {
     fn text(&self) -> String;
 }
 
+/// `v` with at most `max_decimals` decimals and no trailing zeros: 50 for 50.0, 0.3 for
+/// 0.30000000000000004 (at 6), 0 for −0.
+pub fn decimal(v: f64, max_decimals: usize) -> String {
+    let s = format!("{v:.max_decimals$}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
 /// Prints `r` on stdout: one JSON line with `json`, else its text.
 pub fn print(r: &impl Report, json: bool) {
     if json {
@@ -35,4 +43,23 @@ pub fn wrote<'a>(files: impl IntoIterator<Item = &'a std::path::PathBuf>) -> Vec
         .into_iter()
         .map(|f| format!("wrote {}", f.display()))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decimal;
+
+    #[test]
+    fn decimals_drop_trailing_zeros_and_float_noise() {
+        assert_eq!(decimal(50.0, 6), "50");
+        assert_eq!(decimal(300.0, 6), "300");
+        assert_eq!(decimal(0.25, 6), "0.25");
+        assert_eq!(decimal(0.1 + 0.2, 6), "0.3");
+        assert_eq!(decimal(-0.0, 6), "0");
+        assert_eq!(decimal(-0.0001, 3), "0");
+        assert_eq!(decimal(-1.5, 6), "-1.5");
+        assert_eq!(decimal(2.5e6, 6), "2500000");
+        assert_eq!(decimal(2.0004, 3), "2");
+        assert_eq!(decimal(0.1234, 3), "0.123");
+    }
 }

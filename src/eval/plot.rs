@@ -58,9 +58,7 @@ const TICK_DECIMALS: usize = 6;
 
 /// An axis label with no trailing zeros: 50 for 50.0, 0.25, 0.3 for 0.30000000000000004.
 fn tick_label(v: f64) -> String {
-    let s = format!("{v:.TICK_DECIMALS$}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
+    crate::report::decimal(v, TICK_DECIMALS)
 }
 
 fn draw_err(path: &Path) -> impl Fn(String) -> Error + '_ {
@@ -270,20 +268,4 @@ fn draw_bars(path: &Path, panels: &[Bars], width: u32, height: u32) -> Result<()
         legend!(chart, err);
     }
     root.present().map_err(|e| err(e.to_string()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::tick_label;
-
-    #[test]
-    fn axis_labels_drop_trailing_zeros_and_float_noise() {
-        assert_eq!(tick_label(50.0), "50");
-        assert_eq!(tick_label(300.0), "300");
-        assert_eq!(tick_label(0.25), "0.25");
-        assert_eq!(tick_label(0.1 + 0.2), "0.3");
-        assert_eq!(tick_label(-0.0), "0");
-        assert_eq!(tick_label(-1.5), "-1.5");
-        assert_eq!(tick_label(2.5e6), "2500000");
-    }
 }

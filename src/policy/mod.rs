@@ -52,9 +52,7 @@ const COMMAND_RANGE_SLACK: f64 = 1e-6;
 
 /// `v` with at most three decimals, trailing zeros dropped (for messages).
 fn short(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
+    crate::report::decimal(v, 3)
 }
 
 /// Buffers reused by [`Policy::act`].
