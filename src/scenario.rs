@@ -109,6 +109,9 @@ pub struct Report {
     pub base_height_final_m: f32,
     pub base_height_min_m: f32,
     pub max_tilt_rad: f32,
+    /// Mean forward speed over the run: the base's world-x travel from the reset pose (which
+    /// faces +x) to the end, over `sim_seconds` (m/s).
+    pub forward_speed_mean_m_s: f32,
     pub sim_seconds: f64,
     /// Wall-clock physics throughput of this run (steps per second, one thread).
     pub physics_steps_per_s: f64,
@@ -157,6 +160,7 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
         &q0,
         RESET_CLEARANCE_M.max(sc.drop_height_m as f32),
     );
+    let x_start_m = sim.state().base_pos_world_m.x;
     let steps_per_sample = ((SAMPLE_PERIOD_S / cfg.dt_s).round() as usize).max(1);
     let samples = (sc.seconds / (steps_per_sample as f64 * cfg.dt_s)).round() as usize;
     let mut fell = false;
@@ -189,6 +193,7 @@ pub fn run(model: &RobotModel, cfg: &SimConfig, sc: &Scenario) -> Result<Report,
         base_height_final_m: s.base_height_m,
         base_height_min_m: min_h,
         max_tilt_rad: max_tilt,
+        forward_speed_mean_m_s: (s.base_pos_world_m.x - x_start_m) / sim.time_s() as f32,
         sim_seconds: sim.time_s(),
         physics_steps_per_s: (samples * steps_per_sample) as f64 / wall.max(1e-9),
     })

@@ -29,6 +29,10 @@ fn stands_10s_on_flat() {
     let r = run(Scenario::default());
     assert_stands(&r);
     assert!(r.max_tilt_rad < 0.1, "{r:?}");
+    assert!(
+        r.forward_speed_mean_m_s.abs() < 1e-3,
+        "a standing robot drifts: {r:?}"
+    );
     assert!((r.sim_seconds - 10.0).abs() < 1e-3);
 }
 
@@ -52,6 +56,11 @@ fn trots_10s_on_flat_without_falling() {
         ..Scenario::default()
     });
     assert!(!r.fell, "{r:?}");
+    // Forward, at a walking pace: 2.5 strides/s of a few centimetres to about 0.2 m each.
+    assert!(
+        (0.1..0.5).contains(&r.forward_speed_mean_m_s),
+        "scripted trot's mean speed: {r:?}"
+    );
     assert!(r.base_height_min_m > 0.2, "{r:?}");
 }
 
@@ -157,6 +166,40 @@ fn readouts_match_the_pose_it_was_placed_in() {
     // Yaw 0.7 about z: the body x axis points at 0.7 rad.
     let x_world = s.base_rot_world * Vector::X;
     assert!((x_world.y.atan2(x_world.x) - 0.7).abs() < 1e-5);
+}
+
+/// Mean depth of the four standing feet below the ground after 1 s (m).
+fn standing_sink_m(cfg: &SimConfig) -> f32 {
+    let mut sim = Sim::new(
+        &model(),
+        cfg,
+        Terrain::new(TerrainKind::Flat, &cfg.terrain, 0),
+    );
+    sim.step_n(2000);
+    -sim.state().foot_height_m.iter().sum::<f32>() / 4.0
+}
+
+#[test]
+fn contact_sink_goes_as_one_over_frequency_squared() {
+    // rapier's contact spring is k = m·(2πf)², so a standing foot's static sink under the
+    // same load goes as 1/f²: (150/60)² = 6.25 between rapier's default 60 Hz and the
+    // configured 150 Hz, at which the feet stay within 2 mm of the ground.
+    let at = |f: f64| {
+        standing_sink_m(&SimConfig {
+            contact_frequency_hz: f,
+            ..SimConfig::default()
+        })
+    };
+    let (sink_60, sink_150) = (at(60.0), at(150.0));
+    let ratio = sink_60 / sink_150;
+    assert!(
+        sink_150 > 0.0 && sink_150 < 0.002,
+        "150 Hz: feet {sink_150} m deep"
+    );
+    assert!(
+        (ratio - 6.25).abs() < 0.3,
+        "sink 60 Hz / 150 Hz = {ratio} ({sink_60} / {sink_150} m)"
+    );
 }
 
 #[test]
