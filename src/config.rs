@@ -125,9 +125,8 @@ pub struct SimConfig {
     /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (docs/performance.md).
     pub solver_iterations: usize,
     /// Ground-contact stiffness as rapier's spring natural frequency (Hz). rapier's
-    /// contact spring is k = m_eff·(2πf)² with m_eff the colliding body's own mass, and a
-    /// foot sits on a 0.064 kg shank: its default 60 Hz lets the feet sink ~1 cm under the
-    /// robot's weight and the robot rock on them. See docs/design.md, "Simulator".
+    /// contact spring is k = m_eff·(2πf)², so a standing foot sinks as 1/f²: 0.6 mm at
+    /// rapier's default 60 Hz, 0.1 mm at 150 (tests/sim.rs; docs/design.md, "Simulator").
     pub contact_frequency_hz: f64,
     /// Ground-contact damping ratio.
     pub contact_damping_ratio: f64,
