@@ -555,7 +555,8 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
 /// `assets/robots/mini_cheetah_cs.toml` gives Cheetah-Software's voltage-limited actuator:
 /// along the motion τ(ω) = min(3·N, 1.5 kt·N·(24 V − 2 kt·N·ω)/R) with kt 0.05, R 0.173 Ω
 /// and gear ratio N (6, 6, 9.33) — `ActuatorModel::getTorque` in closed form — and the
-/// full peak when braking; Eq. 3 keeps 10.6 rad/s.
+/// full peak when braking; Eq. 3's q̇_max is 25 rad/s (the paper's 10.6 would cap every
+/// target far below what these joints turn at).
 #[test]
 fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
     let m = robot::load(Some(&asset("assets/robots/mini_cheetah_cs.toml")), None)
@@ -584,5 +585,34 @@ fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
     }
     let mut c = rhyloc::config::Config::default();
     m.profile.apply_config(&mut c, &m, None, "cs").unwrap();
-    assert_eq!(c.env.increment_speed_rad_s, Some(10.6));
+    assert_eq!(c.env.increment_speed_rad_s, Some(25.0));
+}
+
+/// Every config in `configs/` loads and passes its checks, and trains with every bundled
+/// profile: a config names no robot and sets none of a profile's keys, so any profile's
+/// `--robot` may train it (`configs/fast.toml` is meant for `mini_cheetah_cs`).
+#[test]
+fn every_shipped_config_loads_with_every_bundled_profile() {
+    let profiles = ["mini_cheetah", "mini_cheetah_cs", "a1_class"]
+        .map(|p| robot::load(Some(&asset(&format!("assets/robots/{p}.toml"))), None).unwrap());
+    let mut n = 0;
+    for entry in std::fs::read_dir(asset("configs")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let file = path.display().to_string();
+        let (cfg, text) =
+            rhyloc::config::Config::load_with_text(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+        for m in &profiles {
+            let mut c = cfg.clone();
+            m.profile
+                .apply_config(&mut c, m, Some(&text), &file)
+                .unwrap_or_else(|e| panic!("{file} with {}: {e}", m.profile.name));
+            c.validate(&file)
+                .unwrap_or_else(|e| panic!("{file} with {}: {e}", m.profile.name));
+        }
+        n += 1;
+    }
+    assert!(n >= 10, "{n} configs");
 }
