@@ -593,8 +593,13 @@ fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
 /// `--robot` may train it (`configs/fast.toml` is meant for `mini_cheetah_cs`).
 #[test]
 fn every_shipped_config_loads_with_every_bundled_profile() {
-    let profiles = ["mini_cheetah", "mini_cheetah_cs", "a1_class"]
-        .map(|p| robot::load(Some(&asset(&format!("assets/robots/{p}.toml"))), None).unwrap());
+    let profiles: Vec<_> = std::fs::read_dir(asset("assets/robots"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| robot::load(Some(&p), None).unwrap())
+        .collect();
+    assert!(profiles.len() >= 3, "{} bundled profiles", profiles.len());
     let mut n = 0;
     for entry in std::fs::read_dir(asset("configs")).unwrap() {
         let path = entry.unwrap().path();
