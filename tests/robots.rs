@@ -93,7 +93,7 @@ fn the_a1_profile_sets_its_pose_gains_and_the_urdf_limits() {
     assert_eq!(&q[9..12], &[0.1, 1.0, -1.5]);
     let mut cfg = SimConfig::default();
     m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
-    assert_eq!((cfg.kp, cfg.kd), (20.0, 0.5));
+    assert_eq!((cfg.kp, cfg.kd), (40.0, 1.0));
     // Not in the profile: the URDF's <limit effort="33.5" velocity="21">.
     assert_eq!(
         (cfg.torque_limit_nm, cfg.speed_limit_rad_s),
@@ -473,7 +473,7 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
             "joints.FR_elbow: no such leg joint",
         ),
         (
-            base.replace("kp = 20.0", "kp = 20.0\nki = 1.0"),
+            base.replace("[actuator]", "[actuator]\nki = 1.0"),
             "unknown field",
         ),
         (
@@ -482,7 +482,7 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
         ),
         // Above the URDF's no-load speed of 21 rad/s.
         (
-            base.replace("kp = 20.0", "kp = 20.0\nrated_speed_rad_s = 25.0"),
+            base.replace("[actuator]", "[actuator]\nrated_speed_rad_s = 25.0"),
             "actuator.rated_speed_rad_s = 25 must be below the no-load speed 21",
         ),
         (
@@ -524,7 +524,7 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
     let policy = rhyloc::policy::Policy::load(&out.join("last.safetensors")).unwrap();
     assert_eq!(policy.spec.profile().unwrap(), *a1().profile);
     assert_eq!(policy.spec.joints.q_ref[0], -0.1);
-    assert_eq!(policy.spec.actuator.kp, 20.0);
+    assert_eq!(policy.spec.actuator.kp, 40.0);
     let meta = rhyloc::export::onnx::metadata(&policy);
     let stored = &meta
         .iter()
@@ -620,4 +620,34 @@ fn every_shipped_config_loads_with_every_bundled_profile() {
         n += 1;
     }
     assert!(n >= 10, "{n} configs");
+}
+
+/// The shipped A1-class policy is the A1-class profile's (refused on the bundled robot) and
+/// walks on the mock robot: 5 s at a 1 m/s command, scored from 1 s, between 0.8 and 1.2 m/s
+/// of true speed, no fall, no safe mode (`docs/robots.md` has its 20 s figures).
+#[test]
+fn the_shipped_a1_policy_walks_on_its_robot_and_no_other() {
+    let policy = "assets/policies/a1_class_rhy_inc.safetensors";
+    let p = rhyloc::policy::Policy::load(&asset(policy)).unwrap();
+    assert_eq!(p.spec.profile().unwrap(), *a1().profile);
+    let out = succeeds(&[
+        "deploy",
+        "--sim",
+        "--robot",
+        "assets/robots/a1_class.toml",
+        "--policy",
+        policy,
+        "--command",
+        "1,0,0",
+        "--duration",
+        "5",
+        "--json",
+    ]);
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let speed = s["mean_speed_mps"].as_f64().unwrap();
+    assert!((0.8..=1.2).contains(&speed), "{s}");
+    assert_eq!(s["fell"], false, "{s}");
+    assert_eq!(s["safe_mode_events"], 0, "{s}");
+    let e = fails(&["deploy", "--sim", "--policy", policy, "--duration", "1"]);
+    assert!(e.contains("a1_class") && e.contains("--robot"), "{e}");
 }
