@@ -622,11 +622,12 @@ fn every_shipped_config_loads_with_every_bundled_profile() {
     assert!(n >= 10, "{n} configs");
 }
 
-/// The shipped A1-class policy is the A1-class profile's (refused on the bundled robot) and
-/// walks on the mock robot: 5 s at a 1 m/s command, scored from 1 s, between 0.8 and 1.2 m/s
-/// of true speed, no fall, no safe mode (`docs/robots.md` has its 20 s figures).
+/// The shipped A1-class policy is the A1-class profile's (so refused on another robot, as
+/// `a_policy_remembers_its_robot_and_refuses_another` checks) and walks on the mock robot:
+/// 5 s at a 1 m/s command, scored from 1 s, between 0.8 and 1.2 m/s of true speed, no fall,
+/// no safe mode (`docs/robots.md` has its 20 s figures).
 #[test]
-fn the_shipped_a1_policy_walks_on_its_robot_and_no_other() {
+fn the_shipped_a1_policy_walks_on_its_robot() {
     let policy = "assets/policies/a1_class_rhy_inc.safetensors";
     let p = rhyloc::policy::Policy::load(&asset(policy)).unwrap();
     assert_eq!(p.spec.profile().unwrap(), *a1().profile);
@@ -648,6 +649,4 @@ fn the_shipped_a1_policy_walks_on_its_robot_and_no_other() {
     assert!((0.8..=1.2).contains(&speed), "{s}");
     assert_eq!(s["fell"], false, "{s}");
     assert_eq!(s["safe_mode_events"], 0, "{s}");
-    let e = fails(&["deploy", "--sim", "--policy", policy, "--duration", "1"]);
-    assert!(e.contains("a1_class") && e.contains("--robot"), "{e}");
 }
