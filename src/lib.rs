@@ -15,7 +15,8 @@
 //! - [`sim`]: one robot in a rapier world (actuators, terrain, pushes, sensors, readouts)
 //!   and parallel stepping of many worlds
 //! - [`rhythm`], [`action`], [`reward`]: the rhythm generator, the four action modes, the
-//!   15 reward terms
+//!   15 reward terms; [`stride`]: touchdowns and the RG's use over a stretch of a run (eval's
+//!   stride figure and gait verdict, deploy's rhythm report)
 //! - [`policy`]: the trained policy as a unit (normaliser, actor, runtime contract), its
 //!   files, and the runtime shared by training and deployment
 //! - [`env`]: the paper's MDP (commands, noise, curriculum, randomisation, vec_env)
@@ -62,6 +63,7 @@ pub mod run_dir;
 pub mod scenario;
 pub mod schedule;
 pub mod sim;
+pub mod stride;
 pub mod sweep;
 pub mod tensorboard;
 pub mod video;

@@ -52,6 +52,25 @@ pub fn freq_from_output(o: f32, f_min_hz: f32, f_max_hz: f32) -> f32 {
     f_min_hz + (f_max_hz - f_min_hz) * ((o + 1.0) * 0.5).clamp(0.0, 1.0)
 }
 
+/// An RG frequency within this share of the map's range from either end of [f_min, f_max]
+/// counts as at a bound: parked near f_min or pinned near f_max, where the map's clip absorbs
+/// the policy's output (and its exploration noise).
+pub const BOUND_MARGIN: f32 = 0.02;
+
+/// `f_hz` sits within [`BOUND_MARGIN`] of the range from f_min or f_max.
+#[inline]
+pub fn at_bound(f_hz: f32, f_min_hz: f32, f_max_hz: f32) -> bool {
+    let margin = BOUND_MARGIN * (f_max_hz - f_min_hz);
+    f_hz <= f_min_hz + margin || f_hz >= f_max_hz - margin
+}
+
+/// A raw policy output `o` maps to a frequency at a bound ([`at_bound`]) for any range:
+/// clip((o + 1) / 2, 0, 1) within [`BOUND_MARGIN`] of 0 or 1.
+#[inline]
+pub fn output_at_bound(o: f32) -> bool {
+    at_bound(((o + 1.0) * 0.5).clamp(0.0, 1.0), 0.0, 1.0)
+}
+
 impl Rhythm {
     /// The initial rhythm: phases as `kind` says, frequencies zero.
     pub fn initial(kind: InitialPhases, rng: &mut impl Rng) -> Self {
@@ -135,6 +154,34 @@ mod tests {
                 freq_from_output(o, 0.0, 4.0).to_bits(),
                 paper.to_bits(),
                 "o = {o}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_bounds_are_the_last_two_percent_of_the_range_at_either_end() {
+        // Range 1..4 Hz: 2 % is 0.06 Hz, so the bounds are [1, 1.06] and [3.94, 4] (by hand).
+        assert!(at_bound(1.0, 1.0, 4.0));
+        assert!(at_bound(1.059, 1.0, 4.0));
+        assert!(!at_bound(1.07, 1.0, 4.0));
+        assert!(!at_bound(3.93, 1.0, 4.0));
+        assert!(at_bound(3.941, 1.0, 4.0));
+        assert!(at_bound(4.0, 1.0, 4.0));
+        // Outputs: o = 0.96 maps to 0.98 of the range, o = -0.96 to 0.02; beyond ±1 clipped.
+        for o in [-5.0, -1.0, -0.961, 0.961, 1.0, 3.0] {
+            assert!(output_at_bound(o), "o = {o}");
+        }
+        for o in [-0.95, 0.0, 0.5, 0.95] {
+            assert!(!output_at_bound(o), "o = {o}");
+        }
+        // The same as mapping first, for the paper's 0..4 Hz map.
+        for k in 0..=400 {
+            let o = -2.0 + k as f32 * 0.01;
+            let f = freq_from_output(o, 0.0, 4.0);
+            assert_eq!(
+                output_at_bound(o),
+                at_bound(f, 0.0, 4.0),
+                "o = {o}, f = {f}"
             );
         }
     }

@@ -1072,9 +1072,14 @@ fn deploy_refuses_bad_input_in_one_line() {
 /// The verdict and leg the paper's rule gives a gait report's per-leg figures: a leg
 /// touching down at most `DUTY_HANGING` of the time hangs (Failure II); otherwise a leg in
 /// contact at least `DUTY_DRAGGING` of the time or never lifting `CLEARANCE_MIN_M` drags
-/// (Failure I); the first such leg is named.
+/// (Failure I); the first such leg is named. A walking robot is then `rg_unused` if a
+/// leg's RG sat at a bound `RG_UNUSED_BOUND_SHARE` of the time, else `vibrating` if its
+/// feet landed too often, by the report's rhythm figures.
 fn verdict_from_legs(gait: &serde_json::Value) -> (serde_json::Value, serde_json::Value) {
-    use rhyloc::eval::gait::{CLEARANCE_MIN_M, DUTY_DRAGGING, DUTY_HANGING, NO_GAIT_PROGRESS_MIN};
+    use rhyloc::eval::gait::{
+        CLEARANCE_MIN_M, DUTY_DRAGGING, DUTY_HANGING, NO_GAIT_PROGRESS_MIN, RG_UNUSED_BOUND_SHARE,
+        VIBRATING_FOOTFALL_HZ, VIBRATING_TOUCHDOWNS_PER_RG_CYCLE,
+    };
     let legs = gait["legs"].as_array().expect("per-leg figures");
     assert_eq!(legs.len(), 4, "{gait}");
     let duty = |l: &serde_json::Value| l["duty_factor"].as_f64().unwrap();
@@ -1095,6 +1100,19 @@ fn verdict_from_legs(gait: &serde_json::Value) -> (serde_json::Value, serde_json
     }
     if mean_vx < NO_GAIT_PROGRESS_MIN * command_vx {
         return ("no_gait".into(), serde_json::Value::Null);
+    }
+    let rhythm = &gait["rhythm"];
+    let above = |key: &str, limit: f64| rhythm[key].as_f64().is_some_and(|v| v > limit);
+    if rhythm["rg_bound_share_worst_leg"]
+        .as_f64()
+        .is_some_and(|b| b >= RG_UNUSED_BOUND_SHARE)
+    {
+        return ("rg_unused".into(), serde_json::Value::Null);
+    }
+    if above("touchdowns_per_rg_cycle", VIBRATING_TOUCHDOWNS_PER_RG_CYCLE)
+        || above("footfall_frequency_hz", VIBRATING_FOOTFALL_HZ)
+    {
+        return ("vibrating".into(), serde_json::Value::Null);
     }
     ("success".into(), serde_json::Value::Null)
 }
@@ -1137,6 +1155,48 @@ fn eval_out_writes_every_figure_and_run_writes_learning_curves() {
     let tracking = std::fs::read_to_string(out.join("command_tracking.csv")).unwrap();
     // 8 + 9 + 9 commands × 5 repeats, plus the header.
     assert_eq!(tracking.lines().count(), 1 + 26 * 5);
+    // stride.csv read back by the csv crate: the fixed column names, one row per grid
+    // speed, and the columns' identities (the stride frequency is the RG's mean in an RG
+    // mode; touchdowns per RG cycle = footfall frequency / RG frequency; shares in [0, 1]).
+    let mut rd = csv::Reader::from_path(out.join("stride.csv")).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        header,
+        [
+            "commanded_vx",
+            "achieved_vx",
+            "stride_frequency_hz",
+            "stride_length_m",
+            "footfall_frequency_hz",
+            "rg_frequency_hz",
+            "rg_frequency_stance_hz",
+            "rg_frequency_swing_hz",
+            "rg_bound_share",
+            "touchdowns_per_rg_cycle",
+            "rg_agreement",
+            "pattern",
+            "duty_factor",
+            "swing_share",
+            "flight_share"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    let grid: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert_eq!(grid, [0.3, 0.55, 0.8, 1.05, 1.3, 1.55, 1.8, 2.0]);
+    for r in &rows {
+        let num = |k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+        assert_eq!(r[2], r[5], "stride frequency is the RG's: {r:?}");
+        let (ff, f_rg, per_cycle) = (num(4), num(5), num(9));
+        if f_rg > 0.5 {
+            let want = ff / f_rg;
+            assert!((per_cycle - want).abs() < 1e-3 * (1.0 + want), "{r:?}");
+        }
+        for k in [8, 10, 12, 13, 14] {
+            assert!((0.0..=1.0).contains(&num(k)), "column {k}: {r:?}");
+        }
+        assert!((0.0..=4.0).contains(&f_rg), "{r:?}");
+        assert!(!r[11].is_empty(), "{r:?}");
+    }
     // Learning curves of the run (its tracking.csv has the one checkpoint's row).
     let curves = dir.join("curves");
     succeeds(&[
@@ -1292,13 +1352,14 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     let experiment = dir.file_name().unwrap().to_str().unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "experiment,mode,jobs,success,failure_dragging,failure_hanging,no_gait,unfinished"
+        "experiment,mode,jobs,success,failure_dragging,failure_hanging,no_gait,rg_unused,\
+         vibrating,unfinished"
     );
     assert!(
         csv.lines()
             .nth(2)
             .unwrap()
-            .starts_with(&format!("{experiment},rhy_inc,2,0,0,0,0,2")),
+            .starts_with(&format!("{experiment},rhy_inc,2,0,0,0,0,0,0,2")),
         "{csv}"
     );
     // Running a finished job's line again does nothing and keeps its checkpoint.

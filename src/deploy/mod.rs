@@ -31,7 +31,7 @@ use serde::Serialize;
 
 use crate::error::Error;
 use crate::policy::obs::ObsState;
-use crate::policy::{ActScratch, Policy, PolicyRuntime};
+use crate::policy::{ActScratch, Policy, PolicyRuntime, RuntimeSpec};
 use crate::robot::{NUM_JOINTS, NUM_LEGS, RobotModel, kinematics::Kinematics};
 use crate::sim::Vector;
 use driver::{Driver, ImuSample, MotorCommand, SensorFrame};
@@ -274,9 +274,11 @@ struct Score {
 impl Score {
     /// Scores from `opts.score_from_s` on, with the rhythm's window `opts.marked_window_s`
     /// if the mode `has_rg`.
-    fn new(has_rg: bool, opts: &LoopOptions) -> Self {
+    fn new(spec: &RuntimeSpec, opts: &LoopOptions) -> Self {
+        let f_range_hz = [spec.rg_f_min_hz, spec.rg_f_max_hz];
+        let rhythm = RhythmStats::new(opts.marked_window_s, spec.policy_dt_s, f_range_hz);
         Score {
-            rhythm: has_rg.then(|| RhythmStats::new(opts.marked_window_s)),
+            rhythm: spec.mode().has_rg().then_some(rhythm),
             from_s: opts.score_from_s,
             ..Default::default()
         }
@@ -467,7 +469,7 @@ pub fn run<D: Driver>(
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
     let mut safe: Vec<SafeModeEvent> = Vec::new();
-    let mut score = Score::new(spec.mode().has_rg(), opts);
+    let mut score = Score::new(spec, opts);
     let mut notices = Vec::new();
     let periods = (opts.duration_s / dt).round() as usize;
     let wall0 = Instant::now();

@@ -12,6 +12,7 @@ use crate::error::Error;
 use crate::eval::plot::{Panel, Series, save_png};
 use crate::rhythm::Rhythm;
 use crate::robot::{LEG_NAMES, NUM_LEGS};
+use crate::stride::StrideSums;
 
 /// Size of the `--plot` figure (pixels).
 const PLOT_W: u32 = 1400;
@@ -33,53 +34,24 @@ pub struct RhythmShare {
     /// Share of periods with no foot on the ground by the simulator's contacts; `None`
     /// on a driver without ground truth.
     pub flight_share: Option<f64>,
+    /// Touchdowns per second per leg by the simulator's contacts (`stride`'s rule: a
+    /// contact after at least 30 ms in the air); `None` without ground truth.
+    pub footfall_frequency_hz: Option<f64>,
+    /// Share of leg-periods whose RG frequency sits at a bound of its map.
+    pub rg_bound_share: f64,
 }
 
-/// Sums over one stretch.
-#[derive(Clone, Copy, Debug, Default)]
-struct Sums {
-    periods: usize,
-    legs: usize,
-    swing_legs: usize,
-    freq: f64,
-    freq_swing: f64,
-    freq_stance: f64,
-    truth_periods: usize,
-    flight_periods: usize,
-}
-
-impl Sums {
-    fn push(&mut self, rhythm: &Rhythm, feet_down: Option<&[bool; NUM_LEGS]>) {
-        self.periods += 1;
-        for l in 0..NUM_LEGS {
-            let f = rhythm.freq_hz[l] as f64;
-            self.legs += 1;
-            self.freq += f;
-            if rhythm.stance(l) {
-                self.freq_stance += f;
-            } else {
-                self.swing_legs += 1;
-                self.freq_swing += f;
-            }
-        }
-        if let Some(down) = feet_down {
-            self.truth_periods += 1;
-            if down.iter().all(|d| !d) {
-                self.flight_periods += 1;
-            }
-        }
-    }
-
-    fn share(&self) -> Option<RhythmShare> {
-        let ratio = |a: f64, b: usize| if b > 0 { a / b as f64 } else { f64::NAN };
-        let stance_legs = self.legs - self.swing_legs;
-        (self.periods > 0).then(|| RhythmShare {
-            freq_hz: ratio(self.freq, self.legs),
-            freq_swing_hz: ratio(self.freq_swing, self.swing_legs),
-            freq_stance_hz: ratio(self.freq_stance, stance_legs),
-            swing_share: ratio(self.swing_legs as f64, self.legs),
-            flight_share: (self.truth_periods > 0)
-                .then(|| ratio(self.flight_periods as f64, self.truth_periods)),
+impl RhythmShare {
+    fn of(sums: &StrideSums) -> Option<Self> {
+        let m = sums.measures();
+        Some(RhythmShare {
+            freq_hz: m.rg_frequency_hz?,
+            freq_swing_hz: m.rg_frequency_swing_hz?,
+            freq_stance_hz: m.rg_frequency_stance_hz?,
+            swing_share: m.swing_share?,
+            flight_share: m.flight_share,
+            footfall_frequency_hz: m.footfall_frequency_hz,
+            rg_bound_share: m.rg_bound_share?,
         })
     }
 }
@@ -93,12 +65,12 @@ struct Sample {
 }
 
 /// Collects the rhythm of every scored period (see [`RhythmShare`]).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct RhythmStats {
     window_s: Option<[f64; 2]>,
-    all: Sums,
-    before: Sums,
-    marked: Sums,
+    all: StrideSums,
+    before: StrideSums,
+    marked: StrideSums,
     trace: Vec<Sample>,
 }
 
@@ -114,23 +86,29 @@ pub struct RhythmReport {
 }
 
 impl RhythmStats {
-    /// Stats for a run whose marked window (s) is `window_s`.
-    pub fn new(window_s: Option<[f64; 2]>) -> Self {
+    /// Stats for a run of periods `dt_s` apart whose RG map spans `f_range_hz` = [f_min,
+    /// f_max] and whose marked window (s) is `window_s`.
+    pub fn new(window_s: Option<[f64; 2]>, dt_s: f64, f_range_hz: [f32; 2]) -> Self {
+        let sums = StrideSums::new(dt_s, f_range_hz);
         RhythmStats {
             window_s,
-            ..Default::default()
+            all: sums,
+            before: sums,
+            marked: sums,
+            trace: Vec::new(),
         }
     }
 
     /// Adds one period at `t_s` with the rhythm after the action and the true foot
     /// contacts, if the driver knows them.
     pub fn push(&mut self, t_s: f64, rhythm: &Rhythm, feet_down: Option<&[bool; NUM_LEGS]>) {
-        self.all.push(rhythm, feet_down);
+        let rg = Some((&rhythm.phase, &rhythm.freq_hz));
+        self.all.push(feet_down, rg);
         if let Some([a, b]) = self.window_s {
             if t_s < a {
-                self.before.push(rhythm, feet_down);
+                self.before.push(feet_down, rg);
             } else if t_s < b {
-                self.marked.push(rhythm, feet_down);
+                self.marked.push(feet_down, rg);
             }
         }
         self.trace.push(Sample {
@@ -141,9 +119,9 @@ impl RhythmStats {
     }
 
     pub fn report(&self) -> RhythmReport {
-        let windowed = |s: &Sums| self.window_s.and_then(|_| s.share());
+        let windowed = |s: &StrideSums| self.window_s.and_then(|_| RhythmShare::of(s));
         RhythmReport {
-            run: self.all.share(),
+            run: RhythmShare::of(&self.all),
             before_window: windowed(&self.before),
             in_window: windowed(&self.marked),
         }
@@ -207,7 +185,8 @@ fn window_edges(a: f64, b: f64, lo: f64, hi: f64) -> Series {
 }
 
 impl std::fmt::Display for RhythmShare {
-    /// `f 3.66 Hz (stance 3.60, swing 3.72), swing 0.50, flight 0.03`.
+    /// `f 3.66 Hz (stance 3.60, swing 3.72), swing share 0.50, flight share 0.030, footfalls
+    /// 3.52 Hz`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
@@ -216,6 +195,9 @@ impl std::fmt::Display for RhythmShare {
         )?;
         if let Some(fl) = self.flight_share {
             write!(f, ", flight share {fl:.3}")?;
+        }
+        if let Some(ff) = self.footfall_frequency_hz {
+            write!(f, ", footfalls {ff:.2} Hz")?;
         }
         Ok(())
     }
@@ -237,7 +219,7 @@ mod tests {
 
     #[test]
     fn frequencies_split_by_stance_and_swing_and_windows_apart() {
-        let mut s = RhythmStats::new(Some([2.0, 3.0]));
+        let mut s = RhythmStats::new(Some([2.0, 3.0]), 0.5, [0.0, 6.0]);
         // Before: a trot at 3 Hz, diagonal pairs, all feet down at one instant.
         let trot = rhythm([3.0; 4], [true, false, false, true]);
         s.push(1.0, &trot, Some(&[false, true, true, false]));
@@ -267,7 +249,7 @@ mod tests {
 
     #[test]
     fn without_a_window_or_truth_those_parts_are_absent() {
-        let mut s = RhythmStats::new(None);
+        let mut s = RhythmStats::new(None, 0.5, [0.0, 6.0]);
         s.push(1.0, &rhythm([4.0; 4], [false; 4]), None);
         let r = s.report();
         assert_eq!(r.before_window, None);
@@ -276,6 +258,6 @@ mod tests {
         assert_eq!(run.flight_share, None);
         assert_eq!(run.swing_share, 0.0);
         assert!(run.freq_swing_hz.is_nan());
-        assert_eq!(RhythmStats::new(None).report().run, None);
+        assert_eq!(RhythmStats::new(None, 0.5, [0.0, 6.0]).report().run, None);
     }
 }

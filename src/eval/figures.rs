@@ -11,7 +11,8 @@ use serde::Serialize;
 
 use super::gait::{self, GaitReport, LegStance};
 use super::plot::{Panel, Series, save_png};
-use super::protocol::{GRID_VX, GRIDS, Protocol, REPEATS, tracking_figure_jobs};
+use super::protocol::{GRIDS, Protocol, REPEATS, tracking_figure_jobs};
+use super::stride_figure::{self, StrideRow};
 use super::tracking::TrackingRow;
 use super::{Trace, run_episode_traced};
 use crate::config::Config;
@@ -25,8 +26,8 @@ pub const FOOT_SAMPLE_S: f64 = 0.05;
 pub const FOOT_SPAN_S: f64 = 2.0;
 /// The right rear foot (legs FR, FL, RR, RL).
 pub const FOOT_LEG: usize = 2;
-const PNG_W: u32 = 1500;
-const PNG_H: u32 = 520;
+pub(crate) const PNG_W: u32 = 1500;
+pub(crate) const PNG_H: u32 = 520;
 
 /// Commanded against achieved, per axis.
 #[derive(Clone, Debug, Serialize)]
@@ -37,14 +38,6 @@ pub struct AxisTracking {
     pub achieved_std: Vec<f64>,
     /// Mean |commanded − achieved| over the grid and repeats.
     pub mean_abs_error: f64,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct StrideRow {
-    pub commanded_vx: f32,
-    pub achieved_vx: f64,
-    pub stride_frequency_hz: f64,
-    pub stride_length_m: f64,
 }
 
 /// What `rhyloc eval --checkpoint FILE --out DIR` measured.
@@ -65,35 +58,10 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Error> {
+pub(crate) fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Error> {
     write_atomic(path, text.as_bytes())?;
     files.push(path.to_path_buf());
     Ok(())
-}
-
-/// Stride frequency (Hz): the mean RG frequency over legs and time with an RG (the paper's
-/// Fig. 2), else touchdowns per leg per second (chattering feet count).
-fn stride_freq(tr: &Trace, has_rg: bool, dt_s: f64) -> f64 {
-    if has_rg {
-        let n = (tr.rg_freq_hz.len() * 4).max(1) as f64;
-        return tr
-            .rg_freq_hz
-            .iter()
-            .flatten()
-            .map(|&f| f as f64)
-            .sum::<f64>()
-            / n;
-    }
-    let span_s = tr.contacts.len() as f64 * dt_s;
-    if span_s <= 0.0 {
-        return 0.0;
-    }
-    let touchdowns = tr
-        .contacts
-        .windows(2)
-        .map(|w| (0..4).filter(|&l| !w[0][l] && w[1][l]).count())
-        .sum::<usize>();
-    touchdowns as f64 / 4.0 / span_s
 }
 
 /// Random stream of the gait episode.
@@ -111,12 +79,13 @@ pub fn gait_episode(policy: &Policy, model: &RobotModel) -> (GaitReport, Trace) 
         mean_vx_mps: tr.vel_body.iter().map(|v| v[0] as f64).sum::<f64>() / n,
         command_vx_mps: command[0] as f64,
     };
-    (gait::classify(&tr.contacts, &tr.foot_height_m, &motion), tr)
+    let rhythm = stride_figure::measures(&[&tr], &policy.config);
+    let report = gait::classify(&tr.contacts, &tr.foot_height_m, &motion).with_rhythm(&rhythm);
+    (report, tr)
 }
 
-/// One tracking-figure episode: axis, commanded value, repeat, achieved mean, stride
-/// frequency (Hz), trace.
-type FigureEpisode = (usize, f32, usize, f64, f64, Trace);
+/// One tracking-figure episode: axis, commanded value, repeat, achieved mean, trace.
+pub(crate) type FigureEpisode = (usize, f32, usize, f64, Trace);
 
 /// Runs the figure episodes of one policy and writes every per-policy file into `out`:
 /// command tracking (Fig. 5), gait verdict and foot trajectory (Figs. 3, 2), stride.
@@ -128,13 +97,12 @@ pub fn policy_figures(
 ) -> Result<PolicyFigures, Error> {
     crate::files::create_out_dir(out)?;
     let cfg = &policy.config;
-    let has_rg = cfg.env.mode.has_rg();
     let mut files = Vec::new();
     let results = tracking_episodes(policy, model, pool);
     let tracking = tracking_figure(&results, out, &mut files)?;
     let (g, stance, tr) = gait_figure(policy, model, out, &mut files)?;
     foot_figure(&tr, cfg, out, &mut files)?;
-    let stride = stride_figure(&results, has_rg, out, &mut files)?;
+    let stride = stride_figure::write(&results, cfg, out, &mut files)?;
     let mut report = PolicyFigures {
         tracking,
         gait: g,
@@ -155,7 +123,6 @@ fn tracking_episodes(
     model: &RobotModel,
     pool: &rayon::ThreadPool,
 ) -> Vec<FigureEpisode> {
-    let cfg = &policy.config;
     let jobs = tracking_figure_jobs();
     let proto = Protocol::tracking_figure();
     pool.install(|| {
@@ -167,14 +134,7 @@ fn tracking_episodes(
                 let k = a;
                 let achieved = tr.vel_body.iter().map(|v| v[k] as f64).sum::<f64>()
                     / tr.vel_body.len().max(1) as f64;
-                (
-                    a,
-                    c,
-                    r,
-                    achieved,
-                    stride_freq(&tr, cfg.env.mode.has_rg(), cfg.env.policy_dt_s),
-                    tr,
-                )
+                (a, c, r, achieved, tr)
             })
             .collect()
     })
@@ -377,81 +337,6 @@ fn foot_figure(
     files.push(png);
 
     Ok(())
-}
-
-/// Stride frequency and length against commanded speed (the first repeat of the vx grid).
-fn stride_figure(
-    results: &[FigureEpisode],
-    has_rg: bool,
-    out: &Path,
-    files: &mut Vec<PathBuf>,
-) -> Result<Vec<StrideRow>, Error> {
-    let pts = |name: &str, p: Vec<(f64, f64)>, scatter| Series {
-        name: name.into(),
-        points: p,
-        spread: None,
-        scatter,
-    };
-    let stride: Vec<StrideRow> = GRID_VX
-        .iter()
-        .filter_map(|&c| {
-            let r = results.iter().find(|r| r.0 == 0 && r.1 == c && r.2 == 0)?;
-            let f = r.4;
-            Some(StrideRow {
-                commanded_vx: c,
-                achieved_vx: r.3,
-                stride_frequency_hz: f,
-                stride_length_m: if f > 1e-6 { r.3 / f } else { 0.0 },
-            })
-        })
-        .collect();
-    let mut scsv = String::from("commanded_vx,achieved_vx,stride_frequency_hz,stride_length_m\n");
-    for s in &stride {
-        let _ = writeln!(
-            scsv,
-            "{},{:.4},{:.4},{:.4}",
-            s.commanded_vx, s.achieved_vx, s.stride_frequency_hz, s.stride_length_m
-        );
-    }
-    write_text(&out.join("stride.csv"), &scsv, files)?;
-    let png = out.join("stride.png");
-    let xy = |f: fn(&StrideRow) -> f64| {
-        stride
-            .iter()
-            .map(|s| (s.commanded_vx as f64, f(s)))
-            .collect()
-    };
-    save_png(
-        &png,
-        &[
-            Panel {
-                title: if has_rg {
-                    "stride frequency (mean RG frequency)".into()
-                } else {
-                    "stride frequency (touchdowns per leg per second)".into()
-                },
-                x_label: "commanded vx (m/s)".into(),
-                y_label: "frequency (Hz)".into(),
-                series: vec![pts(
-                    "stride frequency",
-                    xy(|s| s.stride_frequency_hz),
-                    false,
-                )],
-                diagonal: false,
-            },
-            Panel {
-                title: "stride length (achieved speed / frequency)".into(),
-                x_label: "commanded vx (m/s)".into(),
-                y_label: "length (m)".into(),
-                series: vec![pts("stride length", xy(|s| s.stride_length_m), false)],
-                diagonal: false,
-            },
-        ],
-        PNG_W * 2 / 3,
-        PNG_H,
-    )?;
-    files.push(png);
-    Ok(stride)
 }
 
 pub(crate) fn read_run(dir: &Path) -> Result<(String, Vec<TrackingRow>), Error> {

@@ -3,11 +3,13 @@
 //! duty factor and swing clearance over an episode; `no_gait` (not one of the paper's
 //! categories) for a robot that falls, stands, or steps without going anywhere; and which
 //! footfall pattern the legs keep (trot, pace, bound), from how their contacts line up in
-//! pairs.
+//! pairs. With the rhythm judged too ([`GaitReport::with_rhythm`]), a walking robot whose
+//! RG sits at a bound is `rg_unused` and one whose feet land too often is `vibrating`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::robot::{LEG_NAMES, NUM_LEGS};
+use crate::stride::StrideMeasures;
 
 /// A leg whose foot never rises above this (m) while out of contact is dragging (the
 /// reward's foot-clearance threshold).
@@ -22,6 +24,13 @@ pub const PATTERN_AGREEMENT_MIN: f64 = 0.75;
 /// A robot whose mean forward speed stays under this share of the commanded speed does not
 /// walk (`no_gait`), however its legs move.
 pub const NO_GAIT_PROGRESS_MIN: f64 = 0.1;
+/// A leg's RG at a bound of its map (parked or pinned) at least this share of the time is
+/// not used as a rhythm generator (`rg_unused`).
+pub const RG_UNUSED_BOUND_SHARE: f64 = 0.9;
+/// More touchdowns than this per RG cycle: the feet vibrate on the RG's rhythm.
+pub const VIBRATING_TOUCHDOWNS_PER_RG_CYCLE: f64 = 1.5;
+/// More touchdowns than this per second per leg (Hz), in any mode: the feet vibrate.
+pub const VIBRATING_FOOTFALL_HZ: f64 = 8.0;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LegGait {
@@ -42,6 +51,14 @@ pub enum Verdict {
     /// The robot fell, stood (no leg lifts), or stepped without moving: not a gait at all.
     /// The paper has no such category; it is counted apart from its two failures.
     NoGait,
+    /// It walks, but a leg's RG sits at a bound of its map (parked at f_min or pinned at
+    /// f_max) at least [`RG_UNUSED_BOUND_SHARE`] of the time: a clock or a brake, not a
+    /// rhythm generator. Not one of the paper's categories.
+    RgUnused,
+    /// It walks, but the feet land more than [`VIBRATING_TOUCHDOWNS_PER_RG_CYCLE`] times
+    /// per RG cycle, or more than [`VIBRATING_FOOTFALL_HZ`] times a second per leg. Not one
+    /// of the paper's categories.
+    Vibrating,
 }
 
 impl Verdict {
@@ -52,6 +69,8 @@ impl Verdict {
             Verdict::FailureDragging => "failure_dragging",
             Verdict::FailureHanging => "failure_hanging",
             Verdict::NoGait => "no_gait",
+            Verdict::RgUnused => "rg_unused",
+            Verdict::Vibrating => "vibrating",
         }
     }
 }
@@ -114,6 +133,36 @@ pub struct GaitReport {
     pub pattern: &'static str,
     /// What the base did (the `no_gait` checks).
     pub motion: Motion,
+    /// Footfalls and the RG's use over the episode, when [`GaitReport::with_rhythm`]
+    /// judged them.
+    pub rhythm: Option<StrideMeasures>,
+}
+
+impl GaitReport {
+    /// The verdict once the rhythm is judged too: a `success` becomes `rg_unused` if a
+    /// leg's RG sat at a bound at least [`RG_UNUSED_BOUND_SHARE`] of the time, else
+    /// `vibrating` if the feet landed more than [`VIBRATING_TOUCHDOWNS_PER_RG_CYCLE`]
+    /// times per RG cycle or more than [`VIBRATING_FOOTFALL_HZ`] times a second per leg.
+    /// The other verdicts stand (the paper's failures and `no_gait` come first).
+    pub fn with_rhythm(mut self, m: &StrideMeasures) -> Self {
+        let unused = m
+            .rg_bound_share_worst_leg
+            .is_some_and(|b| b >= RG_UNUSED_BOUND_SHARE);
+        let vibrating = m
+            .touchdowns_per_rg_cycle
+            .is_some_and(|t| t > VIBRATING_TOUCHDOWNS_PER_RG_CYCLE)
+            || m.footfall_frequency_hz
+                .is_some_and(|f| f > VIBRATING_FOOTFALL_HZ);
+        if self.verdict == Verdict::Success {
+            if unused {
+                self.verdict = Verdict::RgUnused;
+            } else if vibrating {
+                self.verdict = Verdict::Vibrating;
+            }
+        }
+        self.rhythm = Some(*m);
+        self
+    }
 }
 
 /// What the base did over the classified episode.
@@ -183,6 +232,7 @@ pub fn classify(
         pairs,
         pattern: pairs.pattern(),
         motion: *motion,
+        rhythm: None,
     }
 }
 

@@ -8,6 +8,7 @@ pub mod gait;
 pub mod plot;
 pub mod protocol;
 pub mod record;
+pub mod stride_figure;
 pub mod sweep_table;
 pub mod tracking;
 pub mod video;

@@ -41,8 +41,8 @@ pub struct SweepRow {
     /// The trainer's last tracking errors (m/s, rad/s); NaN if none yet.
     pub e_vx: f64,
     pub e_wz: f64,
-    /// `success`, `failure_dragging`, `failure_hanging`, `no_gait`, or `unfinished` (no
-    /// checkpoint with the job's iterations yet).
+    /// `success`, `failure_dragging`, `failure_hanging`, `no_gait`, `rg_unused`,
+    /// `vibrating`, or `unfinished` (no checkpoint with the job's iterations yet).
     pub verdict: String,
     /// The failing leg, if one failed.
     pub leg: Option<String>,
@@ -132,6 +132,10 @@ pub struct ModeCount {
     pub failure_hanging: usize,
     /// Fell, stood or stepped in place (not one of the paper's categories).
     pub no_gait: usize,
+    /// Walked with an RG parked or pinned (not one of the paper's categories).
+    pub rg_unused: usize,
+    /// Walked with feet landing too often (not one of the paper's categories).
+    pub vibrating: usize,
     pub unfinished: usize,
 }
 
@@ -143,6 +147,8 @@ impl ModeCount {
             v if v == Verdict::FailureDragging.name() => self.failure_dragging += 1,
             v if v == Verdict::FailureHanging.name() => self.failure_hanging += 1,
             v if v == Verdict::NoGait.name() => self.no_gait += 1,
+            v if v == Verdict::RgUnused.name() => self.rg_unused += 1,
+            v if v == Verdict::Vibrating.name() => self.vibrating += 1,
             _ => self.unfinished += 1,
         }
     }
@@ -158,7 +164,7 @@ struct CountColumn {
 
 /// The count columns of `sweep.csv` and the segments of `sweep.png` (bottom to top):
 /// declared once.
-const COUNTS: [CountColumn; 5] = [
+const COUNTS: [CountColumn; 7] = [
     CountColumn {
         csv: "success",
         label: "success",
@@ -182,6 +188,18 @@ const COUNTS: [CountColumn; 5] = [
         label: "no gait: fell, stood or stalled (not in the paper)",
         rgb: (120, 90, 170),
         of: |m| m.no_gait,
+    },
+    CountColumn {
+        csv: "rg_unused",
+        label: "RG parked or pinned (not in the paper)",
+        rgb: (140, 86, 75),
+        of: |m| m.rg_unused,
+    },
+    CountColumn {
+        csv: "vibrating",
+        label: "feet vibrating (not in the paper)",
+        rgb: (227, 119, 194),
+        of: |m| m.vibrating,
     },
     CountColumn {
         csv: "unfinished",
@@ -435,12 +453,13 @@ fn bar_panels(modes: &[ModeCount]) -> Vec<Bars> {
 impl crate::report::Report for SweepTable {
     fn text(&self) -> String {
         let mut lines = vec![format!(
-            "{:<16} {:<9} jobs  success  dragging  hanging  no_gait  unfinished",
+            "{:<16} {:<9} jobs  success  dragging  hanging  no_gait  rg_unused  vibrating  \
+             unfinished",
             "experiment", "mode"
         )];
         for m in &self.modes {
             lines.push(format!(
-                "{:<16} {:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>7}  {:>10}",
+                "{:<16} {:<9} {:>4}  {:>7}  {:>8}  {:>7}  {:>7}  {:>9}  {:>9}  {:>10}",
                 m.experiment,
                 m.mode,
                 m.jobs,
@@ -448,6 +467,8 @@ impl crate::report::Report for SweepTable {
                 m.failure_dragging,
                 m.failure_hanging,
                 m.no_gait,
+                m.rg_unused,
+                m.vibrating,
                 m.unfinished
             ));
         }

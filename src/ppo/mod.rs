@@ -4,6 +4,7 @@
 pub mod actor_critic;
 pub mod checkpoint;
 pub mod collect;
+pub mod rg_outputs;
 pub mod rollout;
 pub mod trainer;
 pub mod update;

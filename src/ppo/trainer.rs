@@ -389,6 +389,7 @@ pub fn train_with(
             term_means: term_sums.map(|s| s / n),
             stats: &stats,
             action_std,
+            rg: super::rg_outputs::RgOutputStats::of(&buf, cfg.env.mode.rg_outputs()),
             k_c: curriculum.k_c,
             ppo: &now.ppo,
             env: &now.env,
@@ -674,6 +675,8 @@ struct IterationFigures<'a> {
     term_means: [f64; NUM_TERMS],
     stats: &'a crate::ppo::UpdateStats,
     action_std: f64,
+    /// The RG outputs over the rollout (NaN without an RG).
+    rg: super::rg_outputs::RgOutputStats,
     k_c: f64,
     /// The PPO settings in force (scheduled coefficients included).
     ppo: &'a crate::config::PpoConfig,
@@ -743,6 +746,15 @@ fn metrics_columns(f: &IterationFigures) -> Vec<Column> {
         ("mirror_loss_coef", f.ppo.mirror_loss_coef),
     ] {
         c.push(col(name, "ppo", v, Fmt::Sci));
+    }
+    for (name, v) in [
+        ("rg_out_mean", f.rg.mean),
+        ("rg_out_std", f.rg.std),
+        ("rg_bound_share", f.rg.bound_share),
+        ("rg_mean_bound_share", f.rg.mean_bound_share),
+        ("rg_mean_high_share", f.rg.mean_high_share),
+    ] {
+        c.push(col(name, "rg", v, Fmt::Fixed(4)));
     }
     let e = f.env;
     for (name, v) in [
