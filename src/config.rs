@@ -50,6 +50,14 @@ pub struct PpoConfig {
     /// only (rsl_rl's symmetry loss; [`crate::env::mirror`]). 0 = off (the paper's PPO).
     #[serde(skip_serializing_if = "is_zero")]
     pub mirror_loss_coef: f64,
+    /// Weight of a loss on the RG outputs' means beyond the frequency map's clip: the
+    /// minibatch mean of Σ_rg max(|μ| − 1, 0)² (rl_games' bounds loss, on the RG outputs
+    /// only). Past the clip the sampled output no longer changes the frequency, so the
+    /// surrogate gives μ no gradient there and an output can stay pinned (or parked) after
+    /// the reward has stopped asking for it; this pulls it back to where its samples act.
+    /// 0 = off (the paper's PPO).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub rg_bounds_loss_coef: f64,
     /// Upper bound on every action σ (none: unbounded): after each optimiser step the
     /// learned log σ is clamped to ln of it (a projection). The deployed policy acts with
     /// its mean, and through the action clips (RG frequency in [0, f_max], joint steps in
@@ -95,6 +103,7 @@ impl Default for PpoConfig {
             init_std: 1.0,
             init_std_rg: None,
             mirror_loss_coef: 0.0,
+            rg_bounds_loss_coef: 0.0,
             action_std_max: None,
         }
     }
@@ -1170,6 +1179,13 @@ impl PpoConfig {
             }
         }
         check_range(file, "ppo.mirror_loss_coef", p.mirror_loss_coef, 0.0, 100.0)?;
+        check_range(
+            file,
+            "ppo.rg_bounds_loss_coef",
+            p.rg_bounds_loss_coef,
+            0.0,
+            100.0,
+        )?;
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 8192) {
             return Err(Error::Config {
                 file: file.into(),

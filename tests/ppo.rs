@@ -77,6 +77,70 @@ fn ppo_loss_gradient_matches_finite_differences() {
     assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
 }
 
+/// The RG bounds loss adds coef·mean Σ_rg max(|μ| − 1, 0)² over the RG columns only: its
+/// value by hand on the shifted means, and the whole loss's gradient against finite
+/// differences with it on.
+#[test]
+fn rg_bounds_loss_counts_means_past_the_clip_and_its_gradient_matches_finite_differences() {
+    let (mut ac, mut buf) = small_batch();
+    // Column 0 is the RG output; its last-layer bias shifted so most means pass +1.
+    buf.rg_outputs = 0..1;
+    let last_bias = ac.actor.params().len() - 1;
+    ac.params_mut()[last_bias][0] += 1.6;
+    ac.params_mut()[last_bias][1] += 1.6;
+    let n = buf.len();
+    let idx: Vec<usize> = (0..n).collect();
+    let cfg = PpoConfig {
+        clip: 10.0,
+        rg_bounds_loss_coef: 0.5,
+        ..PpoConfig::default()
+    };
+    let mut s = UpdateScratch::default();
+    let mut g = Grads::new(&ac);
+    let loss = minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g, Par::Seq);
+    // By hand from the actor's means: only column 0 counts, though column 1 passes too.
+    let mut cache = MlpCache::default();
+    ac.actor.forward(&buf.obs, n, &mut cache, Par::Seq);
+    let want: f64 = (0..n)
+        .map(|i| (cache.out[i * 2].abs() - 1.0).max(0.0).powi(2) as f64)
+        .sum::<f64>()
+        / n as f64;
+    assert!(want > 0.05, "the shifted means pass the clip: {want}");
+    assert!(cache.out.iter().skip(1).step_by(2).any(|m| m.abs() > 1.0));
+    assert!(
+        (loss.rg_bounds - want).abs() < 1e-6,
+        "{} vs {want}",
+        loss.rg_bounds
+    );
+    let off = PpoConfig {
+        rg_bounds_loss_coef: 0.0,
+        ..cfg.clone()
+    };
+    let mut g0 = Grads::new(&ac);
+    let l0 = minibatch_loss_and_grad(&ac, &buf, &idx, &off, None, &mut s, &mut g0, Par::Seq);
+    assert!((loss.total - l0.total - 0.5 * want).abs() < 1e-5);
+    let analytic: Vec<Vec<f32>> = g.bufs().iter().map(|b| b.to_vec()).collect();
+    let h = 1e-2f32;
+    for (k, grad) in analytic.iter().enumerate() {
+        for i in 0..grad.len() {
+            let orig = ac.params()[k][i];
+            let mut eval = |v: f32| {
+                ac.params_mut()[k][i] = v;
+                let mut g2 = Grads::new(&ac);
+                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g2, Par::Seq)
+                    .total
+            };
+            let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
+            ac.params_mut()[k][i] = orig;
+            let a = grad[i] as f64;
+            assert!(
+                (a - fd).abs() <= 2e-3 + 2e-2 * fd.abs(),
+                "buffer {k} entry {i}: analytic {a}, finite difference {fd}"
+            );
+        }
+    }
+}
+
 /// The mirror loss adds coef·∂/∂θ mean((μ_θ(N(M_o s)) − T)²) to the actor's gradient, T =
 /// M_a μ(N(s)) held fixed (rsl_rl's detached target), s the rollout's raw observation and N
 /// the normaliser's current statistics, and nothing to log σ or the critic.

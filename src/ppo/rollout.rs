@@ -13,6 +13,9 @@ pub struct Rollout {
     pub obs_raw: Vec<f32>,
     pub actions: Vec<f32>,
     pub means: Vec<f32>,
+    /// The action columns that are RG outputs (empty without an RG): what the RG bounds
+    /// loss acts on.
+    pub rg_outputs: std::ops::Range<usize>,
     /// The policy's σ while this rollout was collected (state-independent).
     pub collect_std: Vec<f32>,
     pub log_probs: Vec<f32>,
@@ -37,6 +40,7 @@ impl Rollout {
             obs_raw: vec![0.0; n * obs_dim],
             actions: vec![0.0; n * act_dim],
             means: vec![0.0; n * act_dim],
+            rg_outputs: 0..0,
             collect_std: vec![1.0; act_dim],
             log_probs: vec![0.0; n],
             values: vec![0.0; n],

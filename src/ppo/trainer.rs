@@ -279,6 +279,7 @@ pub fn train_with(
         venv.obs_dim(),
         venv.act_dim(),
     );
+    buf.rg_outputs = cfg.env.mode.rg_outputs();
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     STOP.store(false, Ordering::SeqCst);
 
@@ -742,6 +743,7 @@ fn metrics_columns(f: &IterationFigures) -> Vec<Column> {
         ("action_std", f.action_std),
         ("k_c", f.k_c),
         ("mirror_loss", s.mirror_loss),
+        ("rg_bounds_loss", s.rg_bounds_loss),
         ("entropy_coef", f.ppo.entropy_coef),
         ("mirror_loss_coef", f.ppo.mirror_loss_coef),
     ] {

@@ -14,6 +14,10 @@ use crate::nn::{Adam, MlpCache, MlpGrad, global_norm};
 
 pub use crate::config::PpoConfig;
 
+/// Where every output's clip begins (|o| = 1: the RG's frequency map and the joint steps
+/// both clip there); the RG bounds loss acts on means beyond it.
+pub const RG_BOUND: f32 = 1.0;
+
 /// Bounds of the adaptive learning rate (rsl_rl's).
 pub const LR_MIN: f32 = 1e-5;
 pub const LR_MAX: f32 = 1e-2;
@@ -29,6 +33,8 @@ pub struct UpdateStats {
     pub learning_rate: f64,
     pub grad_norm: f64,
     pub mirror_loss: f64,
+    /// The RG bounds loss (before its coefficient).
+    pub rg_bounds_loss: f64,
 }
 
 /// Buffers reused across minibatches.
@@ -95,8 +101,10 @@ pub struct MinibatchLoss {
     pub clip_fraction: f64,
     /// mean((μ(M_o s) − M_a μ(s))²) over samples and action entries (0 without a mirror).
     pub mirror: f64,
-    /// policy + value_coef·value − entropy_coef·entropy + mirror_loss_coef·mirror, with
-    /// M_a μ(s) held fixed: what the gradients are of.
+    /// Mean over samples of Σ_rg max(|μ| − 1, 0)² ([`RG_BOUND`]; 0 without RG outputs).
+    pub rg_bounds: f64,
+    /// policy + value_coef·value − entropy_coef·entropy + mirror_loss_coef·mirror +
+    /// rg_bounds_loss_coef·rg_bounds, with M_a μ(s) held fixed: what the gradients are of.
     pub total: f64,
 }
 
@@ -176,6 +184,13 @@ pub fn minibatch_loss_and_grad(
         }
         kl += k as f64;
     }
+    let rg_bounds = rg_bounds_loss_and_grad(
+        &s.actor.out,
+        ad,
+        buf.rg_outputs.clone(),
+        cfg.rg_bounds_loss_coef as f32 * inv_b,
+        &mut s.d_mean,
+    ) / mb as f64;
     // Entropy bonus −c_e·H with ∂H/∂log σ = 1.
     let ce = cfg.entropy_coef as f32;
     g.log_std.iter_mut().for_each(|v| *v -= ce);
@@ -200,9 +215,34 @@ pub fn minibatch_loss_and_grad(
         kl: kl / mb as f64,
         clip_fraction: clipped as f64 / mb as f64,
         mirror: mirror_loss,
+        rg_bounds,
         total: policy + cfg.value_coef * value - cfg.entropy_coef * entropy
-            + cfg.mirror_loss_coef * mirror_loss,
+            + cfg.mirror_loss_coef * mirror_loss
+            + cfg.rg_bounds_loss_coef * rg_bounds,
     }
+}
+
+/// The RG bounds loss of a minibatch's means (`ad` per sample): returns the sum over samples
+/// of Σ_{j ∈ rg} max(|μ_j| − [`RG_BOUND`], 0)² and adds `scale` times its gradient into
+/// `d_mean`.
+fn rg_bounds_loss_and_grad(
+    means: &[f32],
+    ad: usize,
+    rg: std::ops::Range<usize>,
+    scale: f32,
+    d_mean: &mut [f32],
+) -> f64 {
+    let mut sum = 0.0f64;
+    for (mu, d) in means.chunks_exact(ad).zip(d_mean.chunks_exact_mut(ad)) {
+        for j in rg.clone() {
+            let over = mu[j].abs() - RG_BOUND;
+            if over > 0.0 {
+                sum += (over * over) as f64;
+                d[j] += scale * 2.0 * over * mu[j].signum();
+            }
+        }
+    }
+    sum
 }
 
 /// The mirror loss of the minibatch `idx`: the rollout's raw observations s and their
@@ -309,6 +349,7 @@ pub fn update(
             stats.clip_fraction += loss.clip_fraction;
             stats.grad_norm += norm as f64;
             stats.mirror_loss += loss.mirror;
+            stats.rg_bounds_loss += loss.rg_bounds;
             count += 1;
         }
     }
@@ -320,6 +361,7 @@ pub fn update(
     stats.clip_fraction /= c;
     stats.grad_norm /= c;
     stats.mirror_loss /= c;
+    stats.rg_bounds_loss /= c;
     stats.learning_rate = opt.lr as f64;
     stats
 }
