@@ -49,9 +49,21 @@ fn ppo_loss_gradient_matches_finite_differences() {
         ..PpoConfig::default()
     };
     let idx: Vec<usize> = (0..n).collect();
+    let checked = assert_gradient_matches_finite_differences(&mut ac, &buf, &idx, &cfg);
+    assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
+}
+
+/// Compares the PPO loss's analytic gradient of every parameter with a central difference
+/// (step 1e-2) of `minibatch_loss_and_grad`'s total; returns how many were checked.
+fn assert_gradient_matches_finite_differences(
+    ac: &mut ActorCritic,
+    buf: &Rollout,
+    idx: &[usize],
+    cfg: &PpoConfig,
+) -> usize {
     let mut s = UpdateScratch::default();
-    let mut g = Grads::new(&ac);
-    minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g, Par::Seq);
+    let mut g = Grads::new(ac);
+    minibatch_loss_and_grad(ac, buf, idx, cfg, None, &mut s, &mut g, Par::Seq);
     let analytic: Vec<Vec<f32>> = g.bufs().iter().map(|b| b.to_vec()).collect();
     let h = 1e-2f32;
     let mut checked = 0;
@@ -60,9 +72,8 @@ fn ppo_loss_gradient_matches_finite_differences() {
             let orig = ac.params()[k][i];
             let mut eval = |v: f32| {
                 ac.params_mut()[k][i] = v;
-                let mut g2 = Grads::new(&ac);
-                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g2, Par::Seq)
-                    .total
+                let mut g2 = Grads::new(ac);
+                minibatch_loss_and_grad(ac, buf, idx, cfg, None, &mut s, &mut g2, Par::Seq).total
             };
             let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
             ac.params_mut()[k][i] = orig;
@@ -74,7 +85,7 @@ fn ppo_loss_gradient_matches_finite_differences() {
             checked += 1;
         }
     }
-    assert_eq!(checked, ac.params().iter().map(|b| b.len()).sum::<usize>());
+    checked
 }
 
 /// The RG bounds loss adds coef·mean Σ_rg max(|μ| − 1, 0)² over the RG columns only: its
@@ -119,26 +130,7 @@ fn rg_bounds_loss_counts_means_past_the_clip_and_its_gradient_matches_finite_dif
     let mut g0 = Grads::new(&ac);
     let l0 = minibatch_loss_and_grad(&ac, &buf, &idx, &off, None, &mut s, &mut g0, Par::Seq);
     assert!((loss.total - l0.total - 0.5 * want).abs() < 1e-5);
-    let analytic: Vec<Vec<f32>> = g.bufs().iter().map(|b| b.to_vec()).collect();
-    let h = 1e-2f32;
-    for (k, grad) in analytic.iter().enumerate() {
-        for i in 0..grad.len() {
-            let orig = ac.params()[k][i];
-            let mut eval = |v: f32| {
-                ac.params_mut()[k][i] = v;
-                let mut g2 = Grads::new(&ac);
-                minibatch_loss_and_grad(&ac, &buf, &idx, &cfg, None, &mut s, &mut g2, Par::Seq)
-                    .total
-            };
-            let fd = (eval(orig + h) - eval(orig - h)) / (2.0 * h as f64);
-            ac.params_mut()[k][i] = orig;
-            let a = grad[i] as f64;
-            assert!(
-                (a - fd).abs() <= 2e-3 + 2e-2 * fd.abs(),
-                "buffer {k} entry {i}: analytic {a}, finite difference {fd}"
-            );
-        }
-    }
+    assert_gradient_matches_finite_differences(&mut ac, &buf, &idx, &cfg);
 }
 
 /// The mirror loss adds coef·∂/∂θ mean((μ_θ(N(M_o s)) − T)²) to the actor's gradient, T =
