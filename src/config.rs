@@ -1333,6 +1333,13 @@ mod tests {
             e,
             "c.toml: ppo.mirror_loss_coef = -1 is out of range; allowed 0 ..= 100"
         );
+        let e = Config::parse("[ppo]\nrg_bounds_loss_coef = -0.5\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "c.toml: ppo.rg_bounds_loss_coef = -0.5 is out of range; allowed 0 ..= 100"
+        );
         Config::parse("", "empty.toml").expect("all defaults are valid");
     }
 

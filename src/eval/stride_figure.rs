@@ -109,7 +109,10 @@ pub fn rows(results: &[FigureEpisode], cfg: &Config) -> Vec<StrideRow> {
                 .rg_frequency_hz
                 .or(m.footfall_frequency_hz)
                 .unwrap_or(f64::NAN);
-            let contacts: Vec<_> = traces.iter().flat_map(|t| t.contacts.clone()).collect();
+            let contacts: Vec<_> = traces
+                .iter()
+                .flat_map(|t| t.contacts.iter().copied())
+                .collect();
             Some(StrideRow {
                 commanded_vx: c,
                 achieved_vx: achieved,
