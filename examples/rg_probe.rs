@@ -1,0 +1,207 @@
+//! What each reward term pays for a faster or slower rhythm: a policy's RG outputs are
+//! offset by δ (before the clip and the frequency map), in one half of the cycle or both,
+//! and each term's mean per step is measured at each commanded forward speed.
+//!
+//! The policy is not retrained: it answers the offset with everything else it does, so the
+//! terms' changes are what a step of the RG's output in that direction would pay, seen
+//! from where the policy stands. Flat ground, no pushes, no noise or randomisation, the
+//! full gait weights (k_c = 1); each (speed, δ) pools `REPEATS` episodes of `EPISODE_S`,
+//! scored from `SCORE_FROM_S`.
+//!
+//! `cargo run --release --example rg_probe -- POLICY [--robot PROFILE] [--half all|stance|swing]
+//!  [--offsets -0.3,0,0.3] [--speeds 0.3,0.55,1.05,2]` prints CSV on stdout.
+
+use std::path::PathBuf;
+
+use rhyloc::config::TerrainKind;
+use rhyloc::env::{Env, EnvParams};
+use rhyloc::policy::{ActScratch, Policy};
+use rhyloc::reward::{NUM_TERMS, TERM_NAMES};
+use rhyloc::rhythm::is_stance;
+use rhyloc::robot::NUM_LEGS;
+use rhyloc::sim::Terrain;
+use rhyloc::stride::StrideSums;
+
+const EPISODE_S: f64 = 10.0;
+const SCORE_FROM_S: f64 = 2.0;
+const REPEATS: u64 = 3;
+const SEED: u64 = 1;
+
+#[derive(Clone, Copy, PartialEq)]
+enum Half {
+    All,
+    Stance,
+    Swing,
+}
+
+struct Args {
+    policy: PathBuf,
+    robot: Option<PathBuf>,
+    half: Half,
+    offsets: Vec<f32>,
+    speeds: Vec<f32>,
+}
+
+fn list(s: &str) -> Vec<f32> {
+    s.split(',')
+        .map(|x| {
+            x.trim()
+                .parse()
+                .unwrap_or_else(|_| panic!("not a number: {x}"))
+        })
+        .collect()
+}
+
+fn args() -> Args {
+    let mut it = std::env::args().skip(1);
+    let mut a = Args {
+        policy: PathBuf::new(),
+        robot: None,
+        half: Half::All,
+        offsets: vec![-0.3, -0.15, 0.0, 0.15, 0.3],
+        speeds: vec![0.3, 0.55, 1.05, 2.0],
+    };
+    while let Some(x) = it.next() {
+        let mut val = || it.next().unwrap_or_else(|| panic!("{x} needs a value"));
+        match x.as_str() {
+            "--robot" => a.robot = Some(PathBuf::from(val())),
+            "--half" => {
+                a.half = match val().as_str() {
+                    "all" => Half::All,
+                    "stance" => Half::Stance,
+                    "swing" => Half::Swing,
+                    h => panic!("--half is all, stance or swing, not {h}"),
+                }
+            }
+            "--offsets" => a.offsets = list(&val()),
+            "--speeds" => a.speeds = list(&val()),
+            p if !p.starts_with("--") => a.policy = PathBuf::from(p),
+            f => panic!("unknown flag {f}"),
+        }
+    }
+    assert!(
+        !a.policy.as_os_str().is_empty(),
+        "usage: rg_probe POLICY [flags]"
+    );
+    a
+}
+
+/// Sums over one (speed, δ) cell.
+struct Cell {
+    terms: [f64; NUM_TERMS],
+    vx: f64,
+    steps: usize,
+    falls: usize,
+    stride: StrideSums,
+}
+
+fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f32, d: f32) -> Cell {
+    let mut c = policy.config.clone();
+    c.env.noise.enabled = false;
+    c.env.randomization.enabled = false;
+    c.env.push.enabled = false;
+    c.env.drag.enabled = false;
+    c.env.episode_s = EPISODE_S + 1.0;
+    c.env.hills_start_spread_m = 0.0;
+    c.env.command.vx = [vx as f64; 2];
+    c.env.command.vy = [0.0; 2];
+    c.env.command.wz = [0.0; 2];
+    c.env.command.resample_s = 0.0;
+    let p = EnvParams::new(&c, model);
+    let rg = c.env.mode.rg_outputs();
+    let range = [c.env.f_min_hz as f32, c.env.f_max_hz as f32];
+    let mut cell = Cell {
+        terms: [0.0; NUM_TERMS],
+        vx: 0.0,
+        steps: 0,
+        falls: 0,
+        stride: StrideSums::new(c.env.policy_dt_s, range),
+    };
+    let steps = (EPISODE_S / c.env.policy_dt_s).round() as usize;
+    let from = (SCORE_FROM_S / c.env.policy_dt_s).round() as usize;
+    for rep in 0..REPEATS {
+        let terrain = Terrain::new(TerrainKind::Flat, &c.sim.terrain, SEED);
+        let mut env = Env::new(&p, model, &c, terrain, SEED, rep);
+        let mut obs = vec![0.0; p.mode.obs_dim()];
+        let mut s = ActScratch::default();
+        for t in 0..steps {
+            env.observe(&p, &mut obs);
+            let mut act = policy.act(&obs, &mut s).to_vec();
+            let phase = env.rhythm().phase;
+            for (leg, i) in rg.clone().enumerate().take(NUM_LEGS) {
+                let stance = is_stance(phase[leg]);
+                let on = match a.half {
+                    Half::All => true,
+                    Half::Stance => stance,
+                    Half::Swing => !stance,
+                };
+                if on {
+                    act[i] += d;
+                }
+            }
+            let r = env.step(&p, &act, 1.0);
+            if t >= from {
+                let st = env.sim().state();
+                for (k, v) in r.terms.iter().enumerate() {
+                    cell.terms[k] += *v as f64;
+                }
+                cell.vx += st.base_lin_vel_body.x as f64;
+                cell.steps += 1;
+                let rh = env.rhythm();
+                cell.stride
+                    .push(Some(&st.foot_contact), Some((&rh.phase, &rh.freq_hz)));
+            }
+            if r.terminated {
+                cell.falls += 1;
+                cell.stride.end_stretch();
+                env.reset(&p);
+            }
+        }
+        cell.stride.end_stretch();
+    }
+    cell
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x:.3}"))
+}
+
+fn main() {
+    let a = args();
+    let policy = Policy::load(&a.policy).unwrap_or_else(|e| panic!("{e}"));
+    let model = rhyloc::robot::load(a.robot.as_deref(), None).unwrap_or_else(|e| panic!("{e}"));
+    let mut header = vec![
+        "commanded_vx",
+        "offset",
+        "achieved_vx",
+        "falls",
+        "footfall_frequency_hz",
+        "rg_frequency_stance_hz",
+        "rg_frequency_swing_hz",
+        "duty_factor",
+        "total",
+    ];
+    header.extend(TERM_NAMES);
+    println!("{}", header.join(","));
+    for &vx in &a.speeds {
+        for &d in &a.offsets {
+            let cell = run_cell(&policy, &model, &a, vx, d);
+            let n = cell.steps.max(1) as f64;
+            let m = cell.stride.measures();
+            let terms: Vec<f64> = cell.terms.iter().map(|t| t / n).collect();
+            let mut row = vec![
+                format!("{vx}"),
+                format!("{d}"),
+                format!("{:.3}", cell.vx / n),
+                format!("{}", cell.falls),
+                fmt(m.footfall_frequency_hz),
+                fmt(m.rg_frequency_stance_hz),
+                fmt(m.rg_frequency_swing_hz),
+                fmt(m.duty_factor),
+                format!("{:.4}", terms.iter().sum::<f64>()),
+            ];
+            row.extend(terms.iter().map(|t| format!("{t:.4}")));
+            println!("{}", row.join(","));
+        }
+    }
+}
