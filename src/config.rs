@@ -130,6 +130,11 @@ pub struct SimConfig {
     /// `speed_limit_rad_s` (a voltage-limited DC motor). 0: the line starts at stall.
     #[serde(skip_serializing_if = "is_zero_per_role")]
     pub rated_speed_rad_s: PerRole<f64>,
+    /// Which step advances the physics: `articulated`, the step built for one articulated
+    /// robot on its ground (rapier's multibody dynamics, parry's contact queries, a contact
+    /// and limit solve for the one body), or `pipeline`, rapier's general pipeline. Both
+    /// compute the same physics (docs/simulator.md, "Step path").
+    pub engine: Engine,
     /// rapier solver iterations per physics step. 1 is measured to stand, trot and take
     /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (docs/performance.md).
     pub solver_iterations: usize,
@@ -172,6 +177,7 @@ impl Default for SimConfig {
             torque_limit_nm: PerRole::All(18.0),
             speed_limit_rad_s: PerRole::All(10.6),
             rated_speed_rad_s: PerRole::All(0.0),
+            engine: Engine::Articulated,
             solver_iterations: 1,
             contact_frequency_hz: 150.0,
             contact_damping_ratio: 1.0,
@@ -183,6 +189,39 @@ impl Default for SimConfig {
             gravity_m_s2: crate::sim::GRAVITY_M_S2,
             fix_base: false,
             terrain: TerrainConfig::default(),
+        }
+    }
+}
+
+/// The physics step path (`sim.engine`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The step built for one articulated robot (`sim::articulated`).
+    #[default]
+    Articulated,
+    /// rapier's general pipeline (`PhysicsWorld::step`).
+    Pipeline,
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Engine::Articulated => "articulated",
+            Engine::Pipeline => "pipeline",
+        })
+    }
+}
+
+impl std::str::FromStr for Engine {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "articulated" => Ok(Engine::Articulated),
+            "pipeline" => Ok(Engine::Pipeline),
+            _ => Err(format!(
+                "unknown engine '{s}' (allowed: articulated, pipeline)"
+            )),
         }
     }
 }
@@ -363,6 +402,15 @@ impl SimConfig {
             1.0,
             64.0,
         )?;
+        if self.engine == Engine::Articulated && self.solver_iterations != 1 {
+            return Err(Error::Config {
+                file: file.into(),
+                msg: format!(
+                    "sim.solver_iterations = {} needs sim.engine = \"pipeline\": the articulated step runs one substep",
+                    self.solver_iterations
+                ),
+            });
+        }
         check_range(
             file,
             "sim.contact_frequency_hz",

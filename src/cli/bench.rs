@@ -1,6 +1,6 @@
 //! `rhyloc bench`: simulator, environment, PPO and inference speed on this machine.
 
-use rhyloc::config::{Config, SimConfig};
+use rhyloc::config::{Config, Engine, SimConfig};
 use rhyloc::{Error, bench, report};
 
 use super::{load_robot, sim_config};
@@ -12,6 +12,10 @@ pub struct Args {
     /// rapier solver iterations per physics step
     #[arg(long, default_value_t = SimConfig::default().solver_iterations)]
     pub solver_iterations: usize,
+    /// Physics step path: articulated (the robot's own step) or pipeline (rapier's general
+    /// pipeline); the same physics
+    #[arg(long, default_value_t = SimConfig::default().engine)]
+    pub engine: Engine,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -21,11 +25,12 @@ pub fn run(args: Args) -> Result<(), Error> {
     let Args {
         robot,
         solver_iterations,
+        engine,
         json,
     } = args;
     let model = load_robot(&robot)?;
     let mut cfg = Config {
-        sim: sim_config(solver_iterations, &model)?,
+        sim: sim_config(engine, solver_iterations, &model)?,
         ..Config::default()
     };
     cfg.env.pos_scale_rad = model.profile.action.pos_scale_rad;

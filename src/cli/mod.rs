@@ -12,7 +12,7 @@ pub mod train;
 
 use std::path::PathBuf;
 
-use rhyloc::config::SimConfig;
+use rhyloc::config::{Engine, SimConfig};
 use rhyloc::{Error, robot};
 
 /// `--robot` and `--urdf`, shared by every command that simulates the robot.
@@ -29,8 +29,13 @@ pub struct RobotArg {
 
 /// The default simulator configuration with the robot profile's gains and limits and the
 /// command line's overrides, checked.
-pub fn sim_config(solver_iterations: usize, model: &robot::RobotModel) -> Result<SimConfig, Error> {
+pub fn sim_config(
+    engine: Engine,
+    solver_iterations: usize,
+    model: &robot::RobotModel,
+) -> Result<SimConfig, Error> {
     let mut cfg = SimConfig {
+        engine,
         solver_iterations,
         ..SimConfig::default()
     };

@@ -1,6 +1,6 @@
 //! `rhyloc sim`: the robot on scripted joint targets, optionally pushed or dropped.
 
-use rhyloc::config::{SimConfig, TerrainKind};
+use rhyloc::config::{Engine, SimConfig, TerrainKind};
 use rhyloc::scenario::{self, Gait, Scenario};
 use rhyloc::{Error, report};
 
@@ -31,6 +31,10 @@ pub struct Args {
     /// rapier solver iterations per physics step (accuracy against speed)
     #[arg(long, default_value_t = SimConfig::default().solver_iterations)]
     pub solver_iterations: usize,
+    /// Physics step path: articulated (the robot's own step) or pipeline (rapier's general
+    /// pipeline); the same physics
+    #[arg(long, default_value_t = SimConfig::default().engine)]
+    pub engine: Engine,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -46,6 +50,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         drop_height,
         seed,
         solver_iterations,
+        engine,
         json,
     } = args;
     let sc = Scenario {
@@ -58,7 +63,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     };
     sc.validate()?;
     let model = load_robot(&robot)?;
-    let report = scenario::run(&model, &sim_config(solver_iterations, &model)?, &sc)?;
+    let report = scenario::run(&model, &sim_config(engine, solver_iterations, &model)?, &sc)?;
     report::print(&report, json);
     Ok(())
 }

@@ -26,13 +26,14 @@
 //!   same seed gives bit-identical results for any thread count.
 
 pub mod actuator;
+pub mod articulated;
 pub mod parallel;
 pub mod sensors;
 pub mod terrain;
 
 use rapier3d::prelude::*;
 
-use crate::config::SimConfig;
+use crate::config::{Engine, SimConfig};
 use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
 pub use actuator::{Actuator, MotorGains};
 /// The math types of the simulator's readouts (glam, f32).
@@ -178,6 +179,10 @@ pub struct Sim {
     /// set by its user each policy step (a training pull): not in snapshots.
     #[serde(skip)]
     steady_force_world: Vector,
+    /// The articulated step's state when `sim.engine` is `articulated` (`None`: rapier's
+    /// pipeline steps the world). Snapshots carry it after the simulator's own bytes.
+    #[serde(skip)]
+    articulated: Option<articulated::ArticulatedStep>,
     /// Physics steps since construction; time is steps × dt (no drift from summing).
     steps: u64,
     time_s: f64,
@@ -231,6 +236,39 @@ fn shape_of(s: &robot::Shape) -> SharedShape {
                 .expect("the loader's hull is convex with volume (robot::mesh::hull)")
         }
     }
+}
+
+/// The articulated step for a robot built by [`Sim::new`]: every robot collider paired with
+/// the ground, in the order they were inserted (trunk, then each leg's feet and links).
+fn articulated_step(
+    world: &PhysicsWorld,
+    ground: ColliderHandle,
+    any_joint: &JointInfo,
+    trunk_colliders: &[ColliderHandle],
+    feet: &[(ColliderHandle, Vector, f32)],
+    leg_colliders: &[ColliderHandle],
+) -> articulated::ArticulatedStep {
+    let mut handles: Vec<ColliderHandle> = trunk_colliders.to_vec();
+    handles.extend(feet.iter().map(|f| f.0));
+    handles.extend_from_slice(leg_colliders);
+    handles.sort_by_key(|h| h.into_raw_parts());
+    let pairs = handles
+        .into_iter()
+        .map(|h| {
+            let body = world.colliders[h]
+                .parent()
+                .expect("a robot collider has a body");
+            let link = world
+                .multibody_joints
+                .rigid_body_link(body)
+                .expect("every robot body is a multibody link");
+            articulated::contacts::GroundPair::new(h, body, link.id)
+        })
+        .collect();
+    articulated::ArticulatedStep::new(
+        articulated::contacts::GroundContacts::new(ground, pairs),
+        any_joint.handle,
+    )
 }
 
 impl Sim {
@@ -289,7 +327,7 @@ impl Sim {
         if cfg.fix_base {
             world.bodies[trunk].set_body_type(RigidBodyType::Fixed, true);
         }
-        let trunk_colliders = model
+        let trunk_colliders: Vec<ColliderHandle> = model
             .trunk
             .colliders
             .iter()
@@ -302,6 +340,7 @@ impl Sim {
 
         let mut joints = Vec::with_capacity(NUM_JOINTS);
         let mut feet = Vec::with_capacity(NUM_LEGS);
+        let mut leg_colliders = Vec::new();
         let mut q_lower = [0.0; NUM_JOINTS];
         let mut q_upper = [0.0; NUM_JOINTS];
         for (l, leg) in model.legs.iter().enumerate() {
@@ -323,9 +362,12 @@ impl Sim {
                         );
                         feet.push((h, v3(leg.foot.center_in_shank_m), leg.foot.radius_m as f32));
                     } else if cfg.leg_ground_collision {
-                        world
-                            .colliders
-                            .insert_with_parent(collider(c), child, &mut world.bodies);
+                        let h = world.colliders.insert_with_parent(
+                            collider(c),
+                            child,
+                            &mut world.bodies,
+                        );
+                        leg_colliders.push(h);
                     }
                 }
                 let origin = pose_of(&jm.origin);
@@ -361,8 +403,19 @@ impl Sim {
             }
         }
 
+        let articulated = (cfg.engine == Engine::Articulated).then(|| {
+            articulated_step(
+                &world,
+                ground,
+                &joints[0],
+                &trunk_colliders,
+                &feet,
+                &leg_colliders,
+            )
+        });
         let mut sim = Sim {
             world,
+            articulated,
             actuator: Actuator::from_config(cfg),
             motor_strength: [1.0; NUM_JOINTS],
             trunk,
@@ -392,6 +445,26 @@ impl Sim {
         );
         let q = model.q_ref_rad().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q, 0.0);
+        // The articulated step solves the pairs in the order rapier's pipeline does: the
+        // order its broad phase found them in (its contact graph's), which the reset's
+        // refresh step has just established and which stays fixed (every robot collider
+        // overlaps the ground's bounding box for good).
+        if let Some(a) = &mut sim.articulated {
+            let ground = sim.ground;
+            let order: Vec<ColliderHandle> = sim
+                .world
+                .narrow_phase
+                .contact_pairs()
+                .map(|p| {
+                    if p.collider1 == ground {
+                        p.collider2
+                    } else {
+                        p.collider1
+                    }
+                })
+                .collect();
+            a.contacts.order_pairs_as(&order);
+        }
         sim
     }
 
@@ -435,6 +508,9 @@ impl Sim {
         self.world.integration_parameters.dt = 0.0;
         self.world.step();
         self.world.integration_parameters.dt = dt;
+        if let Some(a) = &mut self.articulated {
+            a.refresh_contacts(&self.world);
+        }
         let frame = self.sensor_frame_now();
         self.sensors.fill(frame);
     }
@@ -545,7 +621,20 @@ impl Sim {
 
     /// The simulator's complete state as bytes (bincode), terrain excepted.
     pub fn snapshot(&self) -> Vec<u8> {
-        bincode::serialize(self).expect("a simulator serialises")
+        let mut bytes = bincode::serialize(self).expect("a simulator serialises");
+        if let Some(a) = &self.articulated {
+            bincode::serialize_into(&mut bytes, a).expect("the articulated step serialises");
+        }
+        bytes
+    }
+
+    /// The step path that advances this simulator.
+    pub fn engine(&self) -> Engine {
+        if self.articulated.is_some() {
+            Engine::Articulated
+        } else {
+            Engine::Pipeline
+        }
     }
 
     /// The actuator model the PD torques are limited by.
@@ -563,7 +652,13 @@ impl Sim {
     /// back with kp, kd and the ab/ad role's peak torque and no-load speed only: restore a
     /// per-role or rated-speed motor with [`Sim::set_actuator`] (`VecEnv::restore` does).
     pub fn from_snapshot(bytes: &[u8], terrain: Terrain) -> Result<Sim, String> {
-        let mut sim: Sim = bincode::deserialize(bytes).map_err(|e| e.to_string())?;
+        let mut reader = std::io::Cursor::new(bytes);
+        let mut sim: Sim = bincode::deserialize_from(&mut reader).map_err(|e| e.to_string())?;
+        if (reader.position() as usize) < bytes.len() {
+            let a: articulated::ArticulatedStep =
+                bincode::deserialize_from(&mut reader).map_err(|e| e.to_string())?;
+            sim.articulated = Some(a);
+        }
         sim.terrain = terrain;
         Ok(sim)
     }
@@ -751,7 +846,10 @@ impl Sim {
         if self.steady_force_world != Vector::ZERO {
             trunk.add_force(self.steady_force_world, false);
         }
-        self.world.step();
+        match &mut self.articulated {
+            Some(a) => a.step(&mut self.world),
+            None => self.world.step(),
+        }
         self.steps += 1;
         self.time_s = self.steps as f64 * self.dt_s;
     }
@@ -764,6 +862,9 @@ impl Sim {
     }
 
     fn touching(&self, collider: ColliderHandle) -> bool {
+        if let Some(a) = &self.articulated {
+            return a.contacts.touching(collider, CONTACT_DISTANCE_M);
+        }
         self.world
             .narrow_phase
             .contact_pair(collider, self.ground)
