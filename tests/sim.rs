@@ -8,6 +8,11 @@ use rhyloc::robot::{self, NUM_JOINTS, RobotModel};
 use rhyloc::scenario::{self, Gait, Report, Scenario};
 use rhyloc::sim::{Sim, Terrain, parallel};
 
+/// The articulated step against rapier's pipeline (one test binary: each one links the
+/// whole library).
+#[path = "sim/articulated.rs"]
+mod articulated;
+
 fn model() -> RobotModel {
     robot::urdf::load(&rhyloc::default_urdf_path()).expect("bundled URDF loads")
 }
