@@ -24,6 +24,10 @@
 //!   ignore its motors.
 //! - One robot per world, worlds stepped in parallel by [`parallel`]: no cross-talk, and the
 //!   same seed gives bit-identical results for any thread count.
+//! - **Stepped by [`articulated`]** (`SimConfig::engine`), the robot's own step on rapier's
+//!   multibody and parry's queries, bit for bit what rapier's general pipeline
+//!   (`PhysicsWorld::step`, `Engine::Pipeline`) computes for this world, at 0.59× its
+//!   instructions; the pipeline still processes the reset's changes (its refresh step).
 
 pub mod actuator;
 pub mod articulated;
