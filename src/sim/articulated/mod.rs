@@ -38,8 +38,9 @@ pub struct ArticulatedStep {
 /// Buffers reused from step to step.
 #[derive(Default)]
 struct Scratch {
-    /// The solver's generalised velocity.
+    /// The solver's generalised velocity, and the velocity stage's increment dt·a.
     v: DVector,
+    incr: DVector,
     limits: LimitRows,
     contacts: ContactRows,
 }
@@ -101,10 +102,13 @@ impl ArticulatedStep {
         // Velocity stage: v + dt·a, as rapier forms it (an increment, then a sum).
         let s = &mut self.scratch;
         let n = mb.ndofs();
-        let mut incr = DVector::zeros(n);
-        incr.axpy(dt, &mb.generalized_acceleration(), 0.0);
-        s.v = mb.generalized_velocity().into_owned();
-        s.v += &incr;
+        if s.v.nrows() != n {
+            s.v = DVector::zeros(n);
+            s.incr = DVector::zeros(n);
+        }
+        s.incr.axpy(dt, &mb.generalized_acceleration(), 0.0);
+        s.v.copy_from(&mb.generalized_velocity());
+        s.v += &s.incr;
 
         s.limits.build(&params, mb);
         s.contacts
