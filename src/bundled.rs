@@ -4,7 +4,10 @@
 //! command line are read from disk as usual; these are only the defaults.
 
 use crate::Error;
+use std::path::Path;
+
 use crate::config::Config;
+use crate::config::chain::Chain;
 use crate::policy::Policy;
 
 /// Where the shipped policy comes from in the source tree.
@@ -13,9 +16,41 @@ pub const POLICY_NAME: &str = "assets/policies/rhy_inc.safetensors";
 pub const POLICY: &[u8] = include_bytes!("../assets/policies/rhy_inc.safetensors");
 
 /// Where the bench-walk task comes from in the source tree.
-pub const WALK_CONFIG_NAME: &str = "configs/walk_trot_mirror05.toml";
-/// `rhyloc bench-walk`'s default task.
-pub const WALK_CONFIG: &str = include_str!("../configs/walk_trot_mirror05.toml");
+pub const WALK_CONFIG_NAME: &str = "configs/bench_walk.toml";
+
+/// The configs compiled into the binary, by their path in the source tree: the bench-walk
+/// task and every file a `base =` chain of it may name.
+pub const CONFIGS: [(&str, &str); 8] = [
+    (WALK_CONFIG_NAME, include_str!("../configs/bench_walk.toml")),
+    (
+        "configs/recipe.toml",
+        include_str!("../configs/recipe.toml"),
+    ),
+    ("configs/fast.toml", include_str!("../configs/fast.toml")),
+    (
+        "configs/rhy_inc.toml",
+        include_str!("../configs/rhy_inc.toml"),
+    ),
+    (
+        "configs/rhy_pos.toml",
+        include_str!("../configs/rhy_pos.toml"),
+    ),
+    ("configs/inc.toml", include_str!("../configs/inc.toml")),
+    ("configs/pos.toml", include_str!("../configs/pos.toml")),
+    ("configs/quick.toml", include_str!("../configs/quick.toml")),
+];
+
+/// A [`crate::config::chain::Reader`] of [`CONFIGS`].
+pub fn read_config(path: &Path) -> Result<String, Error> {
+    CONFIGS
+        .iter()
+        .find(|(name, _)| Path::new(name) == path)
+        .map(|(_, text)| text.to_string())
+        .ok_or_else(|| Error::Config {
+            file: path.display().to_string(),
+            msg: "not among the configs compiled into the binary".into(),
+        })
+}
 
 /// The shipped policy.
 pub fn policy() -> Result<Policy, Error> {
@@ -25,7 +60,7 @@ pub fn policy() -> Result<Policy, Error> {
 /// The bench-walk task with `--set` overrides: the config, the text it was read from and
 /// the name messages give it.
 pub fn walk_config(sets: &[String]) -> Result<(Config, String, String), Error> {
-    let file = format!("{WALK_CONFIG_NAME} (bundled)");
-    let (cfg, text) = Config::parse_with_overrides(WALK_CONFIG, &file, sets)?;
-    Ok((cfg, text, file))
+    let chain = Chain::resolve(Path::new(WALK_CONFIG_NAME), &read_config)?;
+    let (cfg, text) = Config::resolve(&chain, sets)?;
+    Ok((cfg, text, format!("{} (bundled)", chain.label())))
 }

@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Module map (kept in sync with docs/code-map.md):
-//! - [`config`]: configuration structs, docs/spec.md defaults, range checks;
+//! - [`config`]: configuration structs, docs/spec.md defaults, range checks, `base =`
+//!   chains ([`config::chain`]);
 //!   [`per_role`]: a value per joint role (ab/ad, hip, knee);
 //!   [`schedule`]: what a config changes over a run (piecewise-linear curves)
 //! - [`robot`]: the robot model, its URDF loader, the bundled robot

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use cli::{bench, bench_walk, deploy, eval, export, sim, sweep, train};
+use cli::{bench, bench_walk, config, deploy, eval, export, sim, sweep, train};
 use rhyloc::Error;
 
 #[derive(Parser)]
@@ -48,6 +48,8 @@ enum Command {
     Export(export::Args),
     /// Measure simulator speed on this machine.
     Bench(bench::Args),
+    /// Show a config file resolved (`base =` chain, overrides, robot profile).
+    Config(config::Args),
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -60,6 +62,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Deploy(a) => deploy::run(a),
         Command::Export(a) => export::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Config(a) => config::run(a),
     }
 }
 

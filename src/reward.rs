@@ -6,9 +6,22 @@
 
 use rapier3d::math::Vector;
 
+use crate::action::ActionMode;
 use crate::robot::{NUM_JOINTS, NUM_LEGS};
 
 pub const NUM_TERMS: usize = 15;
+
+/// The paper's c1..c4 for `mode` (Sec. III-E): the scales of terms 8 (foot clear), 10
+/// (joint torque), 11 (joint velocity) and 12 (action smoothness).
+pub fn paper_c(mode: ActionMode) -> [f64; 4] {
+    match mode {
+        ActionMode::Pos => [0.6, 1.2, 1.2, 7.5],
+        ActionMode::Inc => [0.7, 1.0, 1.0, 1.0],
+        ActionMode::RhyPos => [0.8, 1.2, 1.2, 7.5],
+        ActionMode::RhyInc => [1.0, 1.0, 1.0, 1.0],
+    }
+}
+
 /// Index of term 1, forward-velocity tracking, in [`TERMS`] (the curriculum's gate reads it).
 pub const FORWARD_VELOCITY: usize = 0;
 

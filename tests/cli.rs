@@ -359,7 +359,7 @@ fn train_refuses_bad_input_in_one_line() {
             "--set",
             "env.num_env=64",
         ],
-        "configs/quick.toml with --set env.num_env=64: unknown field `num_env`",
+        "configs/quick.toml (base configs/rhy_inc.toml) with --set env.num_env=64: unknown field `num_env`",
     );
     fails_with(
         &["train", "--config", "configs/quick.toml", "--set", "ppo"],
@@ -376,6 +376,113 @@ fn train_refuses_bad_input_in_one_line() {
             "assets/policies/rhy_inc.safetensors: is a policy file (actor and normaliser only",
         );
     }
+}
+
+/// Writes `text` as `name` in a fresh folder under the temp dir and returns its path.
+fn temp_config(dir: &str, name: &str, text: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("rhyloc-{dir}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_config_based_on_quick_in_pos_mode_trains_with_the_papers_pos_coefficients() {
+    let quick = std::fs::canonicalize("configs/quick.toml").unwrap();
+    let file = temp_config(
+        "base-pos",
+        "pos_quick.toml",
+        &format!(
+            "base = {:?}\n\n[env]\nmode = \"pos\"\n",
+            quick.display().to_string()
+        ),
+    );
+    let out = file.with_file_name("run");
+    std::fs::remove_dir_all(&out).ok();
+    succeeds(&[
+        "train",
+        "--config",
+        file.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    // The run folder's config is the resolved one: quick's (via rhy_inc's) values, the
+    // mode from the file, c from the paper's table for POS (Sec. III-E), read back as TOML.
+    let text = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let t: toml::Table = toml::from_str(&text).unwrap();
+    assert!(!t.contains_key("base"), "{text}");
+    let c: Vec<f64> = t["reward"]["c"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert_eq!(c, [0.6, 1.2, 1.2, 7.5]);
+    assert_eq!(t["env"]["mode"].as_str(), Some("pos"));
+    assert_eq!(t["env"]["num_envs"].as_integer(), Some(64));
+    assert_eq!(t["env"]["policy_dt_s"].as_float(), Some(0.01));
+    // A POS network: 12 actions and 48 observations (no RG).
+    let ck = std::fs::read(out.join("last.safetensors")).unwrap();
+    let st = safetensors::SafeTensors::deserialize(&ck).unwrap();
+    assert_eq!(st.tensor("log_std").unwrap().shape(), [12]);
+    assert_eq!(st.tensor("critic.0.weight").unwrap().shape()[1], 48);
+    std::fs::remove_dir_all(file.parent().unwrap()).ok();
+}
+
+#[test]
+fn config_show_prints_the_resolved_chain_and_refuses_a_cycle() {
+    let out = succeeds(&["config", "show", "configs/fast.toml"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with(
+            "# configs/fast.toml resolved (files, base first: configs/recipe.toml, configs/fast.toml)"
+        ),
+        "{text}"
+    );
+    let t: toml::Table = toml::from_str(&text).unwrap();
+    // From fast.toml, from recipe.toml, and from the mode's row of the paper's table.
+    assert_eq!(t["env"]["f_max_hz"].as_float(), Some(6.0));
+    assert_eq!(t["env"]["num_envs"].as_integer(), Some(512));
+    assert_eq!(t["env"]["command"]["wz"].as_array().unwrap().len(), 2);
+    assert_eq!(t["reward"]["c"].as_array().unwrap().len(), 4);
+    let show = succeeds(&[
+        "config",
+        "show",
+        "configs/pos.toml",
+        "--set",
+        "env.num_envs=32",
+    ]);
+    let t: toml::Table = toml::from_str(std::str::from_utf8(&show.stdout).unwrap()).unwrap();
+    assert_eq!(t["env"]["num_envs"].as_integer(), Some(32));
+    assert_eq!(t["reward"]["c"][3].as_float(), Some(7.5));
+
+    let a = temp_config("cycle", "a.toml", "base = \"b.toml\"\n");
+    let b = a.with_file_name("b.toml");
+    std::fs::write(&b, "base = \"a.toml\"\n[env]\nseed = 1\n").unwrap();
+    let e = fails(&["config", "show", a.to_str().unwrap()]);
+    assert!(e.contains("`base =` makes a cycle"), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{} -> {} -> {}",
+            a.display(),
+            b.display(),
+            a.display()
+        )),
+        "{e}"
+    );
+    // A bad value set in a base is named with the base.
+    std::fs::write(&b, "[env]\nnum_envs = 0\n").unwrap();
+    let e = fails(&["train", "--config", a.to_str().unwrap()]);
+    assert!(
+        e.contains(&format!("{} (base of {})", b.display(), a.display())),
+        "{e}"
+    );
+    assert!(e.contains("env.num_envs"), "{e}");
+    std::fs::remove_dir_all(a.parent().unwrap()).ok();
 }
 
 #[test]
@@ -1552,12 +1659,13 @@ fn a_command_outside_the_trained_range_runs_with_one_warning_naming_the_range() 
     let dir = std::env::temp_dir().join(format!("rhyloc-range-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
-    let quick = std::fs::read_to_string("configs/quick.toml").unwrap();
+    let quick = std::fs::canonicalize("configs/quick.toml").unwrap();
     let cfg = dir.join("c.toml");
     std::fs::write(
         &cfg,
         format!(
-            "{quick}\n[schedule]\nover = \"iterations\"\ncommand_vx_max = [[0, 0.6], [4, 1.2]]\n"
+            "base = {:?}\n[schedule]\nover = \"iterations\"\ncommand_vx_max = [[0, 0.6], [4, 1.2]]\n",
+            quick.display().to_string()
         ),
     )
     .unwrap();

@@ -99,16 +99,63 @@ fn bundled_configs_parse_with_the_paper_values() {
     );
     let quick = Config::load(&dir.join("quick.toml")).unwrap();
     assert!(quick.env.num_envs <= 64);
-    // Every bundled config loads (the documented commands name them all).
+    // Every shipped config loads, experiments included (the notebook's commands name them).
     let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            n += 1;
+    for sub in [dir.clone(), dir.join("experiments")] {
+        for entry in std::fs::read_dir(&sub).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
         }
     }
-    assert!(n >= 10, "{n} configs");
+    assert!(n >= 15, "{n} configs");
+}
+
+#[test]
+fn the_configs_compiled_into_the_binary_are_the_files_and_resolve_alike() {
+    use rhyloc::config::chain::{Chain, read_disk};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, text) in rhyloc::bundled::CONFIGS {
+        let disk = std::fs::read_to_string(root.join(name)).unwrap();
+        assert_eq!(
+            text, disk,
+            "{name}: the binary's copy differs from the file"
+        );
+        let bundled = Chain::resolve(std::path::Path::new(name), &rhyloc::bundled::read_config)
+            .unwrap_or_else(|e| panic!("{e}"));
+        // Every base a bundled config names is bundled too: both chains read the same files.
+        let on_disk = Chain::resolve(&root.join(name), &read_disk).unwrap();
+        assert_eq!(bundled.links.len(), on_disk.links.len(), "{name}");
+        assert_eq!(
+            Config::resolve(&bundled, &[]).unwrap().0,
+            Config::resolve(&on_disk, &[]).unwrap().0,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn reward_c_is_the_modes_unless_a_file_of_the_chain_sets_it() {
+    for (mode, c) in [
+        ("pos", [0.6, 1.2, 1.2, 7.5]),
+        ("inc", [0.7, 1.0, 1.0, 1.0]),
+        ("rhy_pos", [0.8, 1.2, 1.2, 7.5]),
+        ("rhy_inc", [1.0, 1.0, 1.0, 1.0]),
+    ] {
+        let cfg = Config::parse(&format!("[env]\nmode = \"{mode}\"\n"), "t").unwrap();
+        assert_eq!(cfg.reward.c, c, "{mode}");
+        let set = Config::parse(
+            &format!("[env]\nmode = \"{mode}\"\n[reward]\nc = [2.0, 1.0, 1.0, 1.0]\n"),
+            "t",
+        )
+        .unwrap();
+        assert_eq!(set.reward.c, [2.0, 1.0, 1.0, 1.0], "{mode}");
+    }
+    // A --set of the mode changes the coefficients with it.
+    let (cfg, _) = Config::parse_with_overrides("", "t", &["env.mode=inc".into()]).unwrap();
+    assert_eq!(cfg.reward.c, [0.7, 1.0, 1.0, 1.0]);
 }
 
 #[test]

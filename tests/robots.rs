@@ -601,7 +601,8 @@ fn every_shipped_config_loads_with_every_bundled_profile() {
         .collect();
     assert!(profiles.len() >= 3, "{} bundled profiles", profiles.len());
     let mut n = 0;
-    for entry in std::fs::read_dir(asset("configs")).unwrap() {
+    let dirs = [asset("configs"), asset("configs/experiments")];
+    for entry in dirs.iter().flat_map(|d| std::fs::read_dir(d).unwrap()) {
         let path = entry.unwrap().path();
         if path.extension().is_none_or(|e| e != "toml") {
             continue;

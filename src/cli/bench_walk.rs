@@ -9,7 +9,7 @@ use super::{check_range, load_robot};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Task configuration [default: configs/walk_trot_mirror05.toml, bundled] (it learned
+    /// Task configuration [default: configs/bench_walk.toml, bundled] (it learned
     /// the trot as well on the simulator before the multibody: docs/notebook.md)
     #[arg(long)]
     pub config: Option<PathBuf>,

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod bench_walk;
+pub mod config;
 pub mod deploy;
 pub mod eval;
 pub mod export;

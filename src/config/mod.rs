@@ -5,6 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod chain;
+
+use chain::Chain;
+
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::nn::Activation;
@@ -294,6 +298,45 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resu
             msg: format!("{}{at}", e.message().trim()),
         }
     })
+}
+
+/// Sets `reward.c` in a config's tables to the paper's values for its `env.mode` (or the
+/// default mode) when it is not set. A mode that does not parse is left for the config's
+/// reader to name.
+fn fill_mode_c(table: &mut toml::Table) {
+    let mode = match table.get("env").and_then(|e| e.get("mode")) {
+        None => EnvConfig::default().mode,
+        Some(v) => match v.clone().try_into::<ActionMode>() {
+            Ok(m) => m,
+            Err(_) => return,
+        },
+    };
+    let reward = table
+        .entry("reward")
+        .or_insert(toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(r) = reward
+        && !r.contains_key("c")
+    {
+        let c = crate::reward::paper_c(mode).map(toml::Value::Float);
+        r.insert("c".into(), toml::Value::Array(c.to_vec()));
+    }
+}
+
+/// A chain's validation error named with the file that set the key it names (its first
+/// word), when that file is a base.
+fn attributed(e: Error, chain: &Chain) -> Error {
+    let Error::Config { file, msg } = e else {
+        return e;
+    };
+    let key = msg.split([' ', ':']).next().unwrap_or_default();
+    let leaf = chain.links.last().map(|l| l.name.as_str());
+    match chain.origin(key) {
+        Some(origin) if Some(origin) != leaf => Error::Config {
+            file: format!("{origin} (base of {})", leaf.unwrap_or_default()),
+            msg,
+        },
+        _ => Error::Config { file, msg },
+    }
 }
 
 /// Applies one `--set KEY=VALUE` to a config's TOML tables: KEY is a dotted path
@@ -684,8 +727,8 @@ impl Default for NoiseConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
-    /// c1..c4 (docs/spec.md §4: pos 0.6, 1.2, 1.2, 7.5; inc 0.7, 1, 1, 1; rhy_pos 0.8, 1.2, 1.2,
-    /// 7.5; rhy_inc 1, 1, 1, 1).
+    /// c1..c4; when no file sets them, the paper's values for `env.mode`
+    /// ([`crate::reward::paper_c`]).
     pub c: [f64; 4],
     /// Lower clamp of |v̂x|, |v̂y|, |ω̂z| in c_x, c_y, c_w.
     pub command_coef_min: f64,
@@ -821,48 +864,60 @@ impl Config {
             .unwrap_or_else(|| self.sim.speed_limit_rad_s.min())
     }
 
-    /// Reads, parses and checks a TOML file. Unknown keys, bad types and out-of-range
-    /// values are refused with the file, the line or key, and the allowed range.
+    /// Reads, parses and checks a TOML file and its `base =` chain ([`chain`]). Unknown
+    /// keys, bad types and out-of-range values are refused with the file, the line or key,
+    /// and the allowed range.
     pub fn load(path: &std::path::Path) -> Result<Config, Error> {
         Ok(Config::load_with_text(path)?.0)
     }
 
-    /// [`Config::load`], also returning the file's text (read once) for checks that need
-    /// the keys as written, such as a robot profile's conflict check.
+    /// [`Config::load`], also returning the TOML text the config was read from (the
+    /// chain's tables merged), for checks that need the keys as written, such as a robot
+    /// profile's conflict check.
     pub fn load_with_text(path: &std::path::Path) -> Result<(Config, String), Error> {
         Config::load_with_overrides(path, &[])
     }
 
-    /// [`Config::load_with_text`] with `--set KEY=VALUE` overrides applied to the file's
-    /// TOML before it is read (see [`apply_override`]). The file is first read on its own,
-    /// so its own mistakes are named with their line; a mistake an override makes is named
-    /// with the `--set` that made it. The returned text is the file's tables with the
-    /// overrides in, so checks on the keys as written (a robot profile's) see them.
+    /// [`Config::load_with_text`] with `--set KEY=VALUE` overrides applied to the merged
+    /// tables before they are read (see [`apply_override`]). Each file is first read on its
+    /// own, so its own mistakes are named with their line; a mistake an override makes is
+    /// named with the `--set` that made it.
     pub fn load_with_overrides(
         path: &std::path::Path,
         sets: &[String],
     ) -> Result<(Config, String), Error> {
-        let file = path.display().to_string();
-        let text = crate::files::read_text(path, "cannot read config")?;
-        Config::parse_with_overrides(&text, &file, sets)
+        Config::resolve(&Chain::resolve(path, &chain::read_disk)?, sets)
     }
 
-    /// [`Config::parse`] of `text` with `--set` overrides (see
-    /// [`Config::load_with_overrides`]), returning the text the config was read from.
+    /// [`Config::load_with_overrides`] of a text not read from a file (`base =` refused);
+    /// `file` names it in messages.
     pub fn parse_with_overrides(
         text: &str,
         file: &str,
         sets: &[String],
     ) -> Result<(Config, String), Error> {
-        if sets.is_empty() {
-            return Ok((Config::parse(text, file)?, text.to_string()));
-        }
-        from_toml::<Config>(text, file)?;
-        let mut table: toml::Table = from_toml(text, file)?;
+        Config::resolve(&Chain::single(text, file)?, sets)
+    }
+
+    /// Parses and checks TOML text; `file` names it in messages.
+    pub fn parse(text: &str, file: &str) -> Result<Config, Error> {
+        Ok(Config::parse_with_overrides(text, file, &[])?.0)
+    }
+
+    /// The config of a resolved chain with `--set` overrides, and the TOML text it was
+    /// read from: the chain's tables merged, the overrides applied, and `reward.c` set to
+    /// the mode's values from the paper when no file of the chain sets it
+    /// ([`crate::reward::paper_c`]). A bad value is named with the file that set it.
+    pub fn resolve(chain: &Chain, sets: &[String]) -> Result<(Config, String), Error> {
+        let mut table = chain.merged();
         for set in sets {
             apply_override(&mut table, set)?;
         }
-        let label = format!("{file} with --set {}", sets.join(" --set "));
+        let label = match sets.is_empty() {
+            true => chain.label(),
+            false => format!("{} with --set {}", chain.label(), sets.join(" --set ")),
+        };
+        fill_mode_c(&mut table);
         let text = toml::to_string(&table).map_err(|e| Error::Config {
             file: label.clone(),
             msg: e.to_string(),
@@ -871,15 +926,11 @@ impl Config {
             file: label.clone(),
             msg: e.message().trim().to_string(),
         })?;
-        cfg.validate(&label)?;
+        match sets.is_empty() {
+            true => cfg.validate(&label).map_err(|e| attributed(e, chain))?,
+            false => cfg.validate(&label)?,
+        }
         Ok((cfg, text))
-    }
-
-    /// Parses and checks TOML text; `file` names it in messages.
-    pub fn parse(text: &str, file: &str) -> Result<Config, Error> {
-        let cfg: Config = from_toml(text, file)?;
-        cfg.validate(file)?;
-        Ok(cfg)
     }
 
     pub fn validate(&self, file: &str) -> Result<(), Error> {
@@ -1599,10 +1650,13 @@ mod tests {
         assert!(text.contains("num_envs = 256"), "{text}");
         // The same text read again gives the same config: the override is in the text.
         assert_eq!(Config::parse(&text, "again").unwrap(), c);
-        // No overrides: the file as it is.
+        // No overrides: the file's tables, with the mode's c (rhy_inc's) filled in.
         let (plain, same) = read(&[]).unwrap();
         assert_eq!(plain.env.num_envs, 512);
-        assert_eq!(same, file);
+        assert_eq!(
+            same,
+            format!("{file}\n[reward]\nc = [1.0, 1.0, 1.0, 1.0]\n")
+        );
 
         let e = |s: &[&str]| read(s).unwrap_err().to_string();
         assert_eq!(
