@@ -319,7 +319,12 @@ impl Score {
         }
         // A fallen robot has no gait: its feet off the ground are not a flight phase.
         if let Some(r) = self.rhythm.as_mut().filter(|_| !self.fell) {
-            r.push(t_s, runtime.rhythm(), truth.map(|tr| &tr.foot_contact));
+            r.push(
+                t_s,
+                runtime.rhythm(),
+                truth.map(|tr| &tr.foot_contact),
+                vx_true,
+            );
         }
     }
 

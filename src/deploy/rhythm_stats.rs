@@ -39,10 +39,34 @@ pub struct RhythmShare {
     pub footfall_frequency_hz: Option<f64>,
     /// Share of leg-periods whose RG frequency sits at a bound of its map.
     pub rg_bound_share: f64,
+    /// Mean true forward speed of the base (body frame x, m/s) over the stretch; `None`
+    /// without ground truth. Under a pull it tells a rhythm that follows the command
+    /// from one that follows the speed.
+    pub mean_speed_mps: Option<f64>,
+}
+
+/// A running mean of the true forward speed (m/s).
+#[derive(Clone, Copy, Debug, Default)]
+struct SpeedSum {
+    sum_mps: f64,
+    n: usize,
+}
+
+impl SpeedSum {
+    fn push(&mut self, v: Option<f64>) {
+        if let Some(v) = v {
+            self.sum_mps += v;
+            self.n += 1;
+        }
+    }
+
+    fn mean(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.sum_mps / self.n as f64)
+    }
 }
 
 impl RhythmShare {
-    fn of(sums: &StrideSums) -> Option<Self> {
+    fn of((sums, speed): &(StrideSums, SpeedSum)) -> Option<Self> {
         let m = sums.measures();
         Some(RhythmShare {
             freq_hz: m.rg_frequency_hz?,
@@ -52,6 +76,7 @@ impl RhythmShare {
             flight_share: m.flight_share,
             footfall_frequency_hz: m.footfall_frequency_hz,
             rg_bound_share: m.rg_bound_share?,
+            mean_speed_mps: speed.mean(),
         })
     }
 }
@@ -68,9 +93,9 @@ struct Sample {
 #[derive(Clone, Debug)]
 pub struct RhythmStats {
     window_s: Option<[f64; 2]>,
-    all: StrideSums,
-    before: StrideSums,
-    marked: StrideSums,
+    all: (StrideSums, SpeedSum),
+    before: (StrideSums, SpeedSum),
+    marked: (StrideSums, SpeedSum),
     trace: Vec<Sample>,
 }
 
@@ -89,7 +114,7 @@ impl RhythmStats {
     /// Stats for a run of periods `dt_s` apart whose RG map spans `f_range_hz` = [f_min,
     /// f_max] and whose marked window (s) is `window_s`.
     pub fn new(window_s: Option<[f64; 2]>, dt_s: f64, f_range_hz: [f32; 2]) -> Self {
-        let sums = StrideSums::new(dt_s, f_range_hz);
+        let sums = (StrideSums::new(dt_s, f_range_hz), SpeedSum::default());
         RhythmStats {
             window_s,
             all: sums,
@@ -99,16 +124,26 @@ impl RhythmStats {
         }
     }
 
-    /// Adds one period at `t_s` with the rhythm after the action and the true foot
-    /// contacts, if the driver knows them.
-    pub fn push(&mut self, t_s: f64, rhythm: &Rhythm, feet_down: Option<&[bool; NUM_LEGS]>) {
+    /// Adds one period at `t_s` with the rhythm after the action, and the true foot
+    /// contacts and forward speed (body frame x, m/s) if the driver knows them.
+    pub fn push(
+        &mut self,
+        t_s: f64,
+        rhythm: &Rhythm,
+        feet_down: Option<&[bool; NUM_LEGS]>,
+        vx_true_mps: Option<f64>,
+    ) {
         let rg = Some((&rhythm.phase, &rhythm.freq_hz));
-        self.all.push(feet_down, rg);
+        let add = |(sums, speed): &mut (StrideSums, SpeedSum)| {
+            sums.push(feet_down, rg);
+            speed.push(vx_true_mps);
+        };
+        add(&mut self.all);
         if let Some([a, b]) = self.window_s {
             if t_s < a {
-                self.before.push(feet_down, rg);
+                add(&mut self.before);
             } else if t_s < b {
-                self.marked.push(feet_down, rg);
+                add(&mut self.marked);
             }
         }
         self.trace.push(Sample {
@@ -119,7 +154,7 @@ impl RhythmStats {
     }
 
     pub fn report(&self) -> RhythmReport {
-        let windowed = |s: &StrideSums| self.window_s.and_then(|_| RhythmShare::of(s));
+        let windowed = |s| self.window_s.and_then(|_| RhythmShare::of(s));
         RhythmReport {
             run: RhythmShare::of(&self.all),
             before_window: windowed(&self.before),
@@ -186,7 +221,7 @@ fn window_edges(a: f64, b: f64, lo: f64, hi: f64) -> Series {
 
 impl std::fmt::Display for RhythmShare {
     /// `f 3.66 Hz (stance 3.60, swing 3.72), swing share 0.50, flight share 0.030, footfalls
-    /// 3.52 Hz`.
+    /// 3.52 Hz, speed 0.98 m/s`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
@@ -198,6 +233,9 @@ impl std::fmt::Display for RhythmShare {
         }
         if let Some(ff) = self.footfall_frequency_hz {
             write!(f, ", footfalls {ff:.2} Hz")?;
+        }
+        if let Some(v) = self.mean_speed_mps {
+            write!(f, ", speed {v:.2} m/s")?;
         }
         Ok(())
     }
@@ -222,40 +260,44 @@ mod tests {
         let mut s = RhythmStats::new(Some([2.0, 3.0]), 0.5, [0.0, 6.0]);
         // Before: a trot at 3 Hz, diagonal pairs, all feet down at one instant.
         let trot = rhythm([3.0; 4], [true, false, false, true]);
-        s.push(1.0, &trot, Some(&[false, true, true, false]));
-        s.push(1.5, &trot, Some(&[true; 4]));
+        s.push(1.0, &trot, Some(&[false, true, true, false]), Some(1.0));
+        s.push(1.5, &trot, Some(&[true; 4]), Some(1.5));
         // In the window: swing legs at 5 Hz, stance legs at 2 Hz, three legs swinging, and
         // a flight phase.
         let dragged = rhythm([5.0, 5.0, 5.0, 2.0], [true, true, true, false]);
-        s.push(2.5, &dragged, Some(&[false; 4]));
+        s.push(2.5, &dragged, Some(&[false; 4]), Some(0.6));
         // After the window: counted in the run only.
-        s.push(3.5, &trot, Some(&[true; 4]));
+        s.push(3.5, &trot, Some(&[true; 4]), Some(1.4));
         let r = s.report();
         let before = r.before_window.unwrap();
         assert_eq!((before.freq_swing_hz, before.freq_stance_hz), (3.0, 3.0));
         assert_eq!(before.swing_share, 0.5);
         assert_eq!(before.flight_share, Some(0.0));
+        assert_eq!(before.mean_speed_mps, Some(1.25));
         let w = r.in_window.unwrap();
         assert_eq!((w.freq_swing_hz, w.freq_stance_hz), (5.0, 2.0));
         assert_eq!(w.swing_share, 0.75);
         assert_eq!(w.freq_hz, 17.0 / 4.0);
         assert_eq!(w.flight_share, Some(1.0));
+        assert_eq!(w.mean_speed_mps, Some(0.6));
         let run = r.run.unwrap();
         // 4 periods × 4 legs: 2 + 2 + 3 + 2 = 9 swinging.
         assert_eq!(run.swing_share, 9.0 / 16.0);
         assert_eq!(run.flight_share, Some(0.25));
         assert_eq!(run.freq_swing_hz, (6.0 * 3.0 + 15.0) / 9.0);
+        assert_eq!(run.mean_speed_mps, Some((1.0 + 1.5 + 0.6 + 1.4) / 4.0));
     }
 
     #[test]
     fn without_a_window_or_truth_those_parts_are_absent() {
         let mut s = RhythmStats::new(None, 0.5, [0.0, 6.0]);
-        s.push(1.0, &rhythm([4.0; 4], [false; 4]), None);
+        s.push(1.0, &rhythm([4.0; 4], [false; 4]), None, None);
         let r = s.report();
         assert_eq!(r.before_window, None);
         assert_eq!(r.in_window, None);
         let run = r.run.unwrap();
         assert_eq!(run.flight_share, None);
+        assert_eq!(run.mean_speed_mps, None);
         assert_eq!(run.swing_share, 0.0);
         assert!(run.freq_swing_hz.is_nan());
         assert_eq!(RhythmStats::new(None, 0.5, [0.0, 6.0]).report().run, None);
