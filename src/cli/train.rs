@@ -159,32 +159,42 @@ pub fn run(args: Args) -> Result<(), Error> {
         s.tracking.e_wz,
         s.samples_per_s
     );
+    if eval_every > 0.0 {
+        print_bar_summary(&out_dir)?;
+    }
+    Ok(())
+}
+
+/// The bar curve's summary after a run: when each part of the bar was first met, and the
+/// policy kept as the latest that passed it all.
+fn print_bar_summary(out_dir: &std::path::Path) -> Result<(), Error> {
     let curve = out_dir.join(rhyloc::bar::CURVE_FILE);
-    if eval_every > 0.0 && curve.exists() {
-        let rows: Vec<rhyloc::bar::BarRow> = rhyloc::files::read_csv(&curve, "cannot read")?;
-        for (name, row) in rhyloc::bar::first_met(&rows) {
-            let when = row.map_or("not met".to_string(), |r| {
-                format!(
-                    "first met at {:.1} min ({} env steps)",
-                    r.wall_s / 60.0,
-                    r.env_steps
-                )
-            });
-            eprintln!("rhyloc: bar {name:8} {when}");
-        }
-        let kept = out_dir.join(rhyloc::bar::BAR_POLICY_ROW_FILE);
-        if kept.exists() {
-            let r = rhyloc::bar::read_kept_row(&kept)?;
-            eprintln!(
-                "rhyloc: bar policy {} (iteration {}, {:.1} min, {} env steps): the latest that passed the full bar",
-                out_dir.join(rhyloc::bar::BAR_POLICY_FILE).display(),
-                r.iteration,
+    if !curve.exists() {
+        return Ok(());
+    }
+    let rows: Vec<rhyloc::bar::BarRow> = rhyloc::files::read_csv(&curve, "cannot read")?;
+    for (name, row) in rhyloc::bar::first_met(&rows) {
+        let when = row.map_or("not met".to_string(), |r| {
+            format!(
+                "first met at {:.1} min ({} env steps)",
                 r.wall_s / 60.0,
                 r.env_steps
-            );
-        } else {
-            eprintln!("rhyloc: bar policy: none yet (no measurement passed the full bar)");
-        }
+            )
+        });
+        eprintln!("rhyloc: bar {name:8} {when}");
+    }
+    let kept = out_dir.join(rhyloc::bar::BAR_POLICY_ROW_FILE);
+    if kept.exists() {
+        let r = rhyloc::bar::read_kept_row(&kept)?;
+        eprintln!(
+            "rhyloc: bar policy {} (iteration {}, {:.1} min, {} env steps): the latest that passed the full bar",
+            out_dir.join(rhyloc::bar::BAR_POLICY_FILE).display(),
+            r.iteration,
+            r.wall_s / 60.0,
+            r.env_steps
+        );
+    } else {
+        eprintln!("rhyloc: bar policy: none yet (no measurement passed the full bar)");
     }
     Ok(())
 }

@@ -425,21 +425,13 @@ impl Estimation {
     }
 }
 
-/// Runs `policy` on `drv` from the runtime state `runtime` for `opts.duration_s`, calling
-/// `on_period` after every control period. `model` gives the estimator its leg kinematics.
-/// Faults latch the safe mode (damping only) and the run continues to its end. Longer than
-/// most functions here because it is the control loop, kept in one piece to be read top to
-/// bottom as Cheetah-Software's is; checks, estimation, scoring and logging are elsewhere.
-pub fn run<D: Driver>(
-    drv: &mut D,
-    policy: &Policy,
-    model: &RobotModel,
-    mut runtime: PolicyRuntime,
+/// Refuses options the policy or the driver cannot serve: RG contacts or a rhythm plot
+/// without a rhythm generator, the true state on a driver without ground truth.
+fn check_loop_options(
+    spec: &RuntimeSpec,
     opts: &LoopOptions,
-    mut on_period: impl FnMut(&Period),
-) -> Result<DeploySummary, Error> {
-    let spec = &policy.spec;
-    let safe_kd = spec.profile()?.actuator.safe_mode_kd as f32;
+    has_ground_truth: bool,
+) -> Result<(), Error> {
     if !spec.mode().has_rg() && !opts.no_rg_contacts {
         return Err(Error::invalid(
             "--policy",
@@ -458,13 +450,33 @@ pub fn run<D: Driver>(
             ),
         ));
     }
-    let truth_source = opts.state_source == StateSource::Truth;
-    if truth_source && drv.ground_truth().is_none() {
+    if opts.state_source == StateSource::Truth && !has_ground_truth {
         return Err(Error::invalid(
             "--estimator truth",
             "this driver has no ground truth (only a simulated robot has)",
         ));
     }
+    Ok(())
+}
+
+/// Runs `policy` on `drv` from the runtime state `runtime` for `opts.duration_s`, calling
+/// `on_period` after every control period. `model` gives the estimator its leg kinematics.
+/// Faults latch the safe mode (damping only) and the run continues to its end. Longer than
+/// most functions here because it is the control loop, kept in one piece to be read top to
+/// bottom as Cheetah-Software's is; checks, estimation, scoring and logging are elsewhere.
+#[allow(clippy::too_many_lines)]
+pub fn run<D: Driver>(
+    drv: &mut D,
+    policy: &Policy,
+    model: &RobotModel,
+    mut runtime: PolicyRuntime,
+    opts: &LoopOptions,
+    mut on_period: impl FnMut(&Period),
+) -> Result<DeploySummary, Error> {
+    let spec = &policy.spec;
+    let safe_kd = spec.profile()?.actuator.safe_mode_kd as f32;
+    check_loop_options(spec, opts, drv.ground_truth().is_some())?;
+    let truth_source = opts.state_source == StateSource::Truth;
     let dt = spec.policy_dt_s;
     let kin = Kinematics::new(model);
     let start = drv.ground_truth().map(|g| g.state());

@@ -214,6 +214,65 @@ fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error
     }
 }
 
+/// Makes the run folder ready: `checkpoints/`, the metrics and tracking CSVs cut back to
+/// `resumed_at` (the resumed iteration) so that a resumed run appends to its own past, and
+/// the run's resolved config (after the `--init` note, if any). Returns the two CSV paths.
+fn prepare_run_folder(
+    out: &Path,
+    cfg: &Config,
+    init_note: Option<String>,
+    resumed_at: Option<usize>,
+) -> Result<(PathBuf, PathBuf), Error> {
+    crate::files::create_out_dir(&out.join("checkpoints"))?;
+    let metrics = out.join(METRICS_FILE);
+    let tracking_csv = out.join(TRACKING_FILE);
+    if let Some(iteration) = resumed_at {
+        crate::files::truncate_csv(&metrics, iteration)?;
+        crate::files::truncate_csv(&tracking_csv, iteration)?;
+    }
+    let config_text = init_note.unwrap_or_default()
+        + &toml::to_string(cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
+    write_atomic(&out.join(CONFIG_FILE), config_text.as_bytes())?;
+    Ok((metrics, tracking_csv))
+}
+
+/// The progress bar of a run of `total` iterations at `position`.
+fn progress_bar(total: usize, position: usize) -> indicatif::ProgressBar {
+    let b = indicatif::ProgressBar::new(total as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} it  {msg}  ETA {eta}")
+            .expect("valid template"),
+    );
+    b.set_position(position as u64);
+    b
+}
+
+/// After iteration `state.iteration`: starts the schedule's clock once term 1's reward
+/// reaches `schedule.start_share` of its weight (`share`; the message to print is
+/// returned), and sets k_c for the next iteration, the schedule's or the paper's rule.
+fn advance_curriculum(
+    cfg: &Config,
+    state: &mut TrainState,
+    curriculum: &mut Curriculum,
+    share: f64,
+) -> Option<String> {
+    let (it, sched) = (state.iteration, &cfg.schedule);
+    let mut msg = None;
+    if sched.start_share > 0.0 && state.schedule_started.is_none() && share >= sched.start_share {
+        state.schedule_started = Some(sched.progress(it, state.env_steps));
+        msg = Some(format!(
+            "rhyloc: the schedule starts after iteration {it} ({} env steps): forward-velocity \
+             reward at {share:.2} of its weight (start_share {})",
+            state.env_steps, sched.start_share
+        ));
+    }
+    match &sched.k_c {
+        Some(c) => curriculum.k_c = c.at(sched.clock(it, state.env_steps, state.schedule_started)),
+        None => curriculum.advance_gated(share, cfg.curriculum.k_c0),
+    }
+    msg
+}
+
 /// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
 pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
     train_with(start, opts, model, |_, _, _| false)
@@ -222,8 +281,9 @@ pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<Tr
 /// [`train`] with `after_iteration` called after every iteration's update with the policy
 /// as it stands; returning true ends the run there (with a checkpoint), as Ctrl-C does.
 /// Longer than most functions because it is the training loop, kept in one piece to be
-/// read top to bottom as CleanRL's are; setup, rollout sums, metrics rows and checkpoints
-/// are their own functions.
+/// read top to bottom as CleanRL's are; setup, the run folder, rollout sums, the
+/// curriculum, metrics rows and checkpoints are their own functions.
+#[allow(clippy::too_many_lines)]
 pub fn train_with(
     start: Start,
     opts: &TrainOptions,
@@ -247,19 +307,14 @@ pub fn train_with(
             format!("{}: {why}", path.display()),
         ));
     }
-    let resumed = resume_from.is_some();
     let total = opts.iterations.unwrap_or(cfg.ppo.iterations);
     let out = &opts.out_dir;
-    crate::files::create_out_dir(&out.join("checkpoints"))?;
-    let metrics = out.join(METRICS_FILE);
-    let tracking_csv = out.join(TRACKING_FILE);
-    if resumed {
-        crate::files::truncate_csv(&metrics, state.iteration)?;
-        crate::files::truncate_csv(&tracking_csv, state.iteration)?;
-    }
-    let config_text = init_note.unwrap_or_default()
-        + &toml::to_string(&cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
-    write_atomic(&out.join(CONFIG_FILE), config_text.as_bytes())?;
+    let (metrics, tracking_csv) = prepare_run_folder(
+        out,
+        &cfg,
+        init_note,
+        resume_from.is_some().then_some(state.iteration),
+    )?;
 
     let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
     rng.set_stream(state.rng_stream);
@@ -283,17 +338,7 @@ pub fn train_with(
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     STOP.store(false, Ordering::SeqCst);
 
-    let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(total as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} it  {msg}  ETA {eta}")
-                .expect("valid template"),
-        );
-        b.set_position(state.iteration as u64);
-        Some(b)
-    } else {
-        None
-    };
+    let bar = opts.progress.then(|| progress_bar(total, state.iteration));
     let mut events = crate::tensorboard::EventWriter::create(out)?;
     let mut last_tracking = Tracking::default();
     let mut last_ckpt = out.join(LAST_CHECKPOINT);
@@ -349,27 +394,11 @@ pub fn train_with(
         // Term 1's reward per step as a share of its weight: the gates' measure.
         let k1 = crate::reward::FORWARD_VELOCITY;
         let share = term_sums[k1] / steps.max(1) as f64 / now.reward.weights.0[k1];
-        let sched = &cfg.schedule;
-        if sched.start_share > 0.0 && state.schedule_started.is_none() && share >= sched.start_share
-        {
-            let at = sched.progress(it, state.env_steps);
-            state.schedule_started = Some(at);
-            let msg = format!(
-                "rhyloc: the schedule starts after iteration {it} ({} env steps): forward-velocity \
-                 reward at {share:.2} of its weight (start_share {})",
-                state.env_steps, sched.start_share
-            );
+        if let Some(msg) = advance_curriculum(&cfg, &mut state, &mut curriculum, share) {
             match &bar {
                 Some(b) => b.println(msg),
                 None => eprintln!("{msg}"),
             }
-        }
-        // k_c for the next iteration: the schedule's, or the paper's rule.
-        match &sched.k_c {
-            Some(c) => {
-                curriculum.k_c = c.at(sched.clock(it, state.env_steps, state.schedule_started))
-            }
-            None => curriculum.advance_gated(share, cfg.curriculum.k_c0),
         }
         venv.k_c = curriculum.k_c as f32;
         state.k_c = curriculum.k_c;

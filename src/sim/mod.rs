@@ -122,6 +122,155 @@ struct NominalBody {
     inertial: robot::Inertial,
 }
 
+/// What [`Sim::new`] builds of the legs: the joints in order, the feet (collider, centre in
+/// the shank frame, radius), the other leg colliders that touch the ground, and the joint
+/// limits (rad).
+struct Legs {
+    joints: Vec<JointInfo>,
+    feet: Vec<(ColliderHandle, Vector, f32)>,
+    leg_colliders: Vec<ColliderHandle>,
+    q_lower: [f32; NUM_JOINTS],
+    q_upper: [f32; NUM_JOINTS],
+}
+
+/// Turns the robot model into rapier objects in the order rapier needs them: the world
+/// with the config's step, bodies with their links' mass properties (kept as nominal for
+/// randomisation), colliders with the config's friction in the robot's groups, the
+/// multibody's joints.
+struct Builder<'a> {
+    cfg: &'a SimConfig,
+    world: PhysicsWorld,
+    nominal: Vec<NominalBody>,
+    friction: f32,
+    robot_groups: InteractionGroups,
+    ground_groups: InteractionGroups,
+}
+
+impl<'a> Builder<'a> {
+    fn new(cfg: &'a SimConfig) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity_m_s2 as f32);
+        world.integration_parameters.dt = cfg.dt_s as f32;
+        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        let contact = SpringCoefficients::new(
+            cfg.contact_frequency_hz as f32,
+            cfg.contact_damping_ratio as f32,
+        );
+        world.integration_parameters.contact_softness = contact;
+        world.integration_parameters.static_contact_softness = contact;
+        Builder {
+            cfg,
+            world,
+            nominal: Vec::with_capacity(NUM_BODIES),
+            friction: cfg.friction as f32,
+            robot_groups: InteractionGroups::new(GROUP_ROBOT, GROUP_GROUND, Default::default()),
+            ground_groups: InteractionGroups::new(GROUP_GROUND, GROUP_ROBOT, Default::default()),
+        }
+    }
+
+    /// A dynamic body with `b`'s mass properties.
+    fn body(&mut self, b: &robot::Body) -> RigidBodyHandle {
+        let handle = self.world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .can_sleep(false)
+                .additional_mass_properties(mass_props(&b.inertial, 1.0, 1.0)),
+        );
+        self.nominal.push(NominalBody {
+            handle,
+            inertial: b.inertial,
+        });
+        handle
+    }
+
+    /// Collider `s` on body `parent` (massless: the body has its link's mass).
+    fn attach(&mut self, s: &robot::Collider, parent: RigidBodyHandle) -> ColliderHandle {
+        let c = ColliderBuilder::new(shape_of(&s.shape))
+            .position(pose_of(&s.origin))
+            .density(0.0)
+            .friction(self.friction)
+            .collision_groups(self.robot_groups);
+        let w = &mut self.world;
+        w.colliders.insert_with_parent(c, parent, &mut w.bodies)
+    }
+
+    /// Every leg's bodies, colliders and joints under `trunk`, leg by leg from the hip.
+    fn legs(&mut self, model: &RobotModel, trunk: RigidBodyHandle) -> Legs {
+        let mut legs = Legs {
+            joints: Vec::with_capacity(NUM_JOINTS),
+            feet: Vec::with_capacity(NUM_LEGS),
+            leg_colliders: Vec::new(),
+            q_lower: [0.0; NUM_JOINTS],
+            q_upper: [0.0; NUM_JOINTS],
+        };
+        for (l, leg) in model.legs.iter().enumerate() {
+            let mut parent = trunk;
+            for k in 0..JOINTS_PER_LEG {
+                let (jm, bm) = (&leg.joints[k], &leg.bodies[k]);
+                let child = self.body(bm);
+                let is_shank = k == JOINTS_PER_LEG - 1;
+                for c in &bm.colliders {
+                    let is_foot = is_shank
+                        && matches!(c.shape, robot::Shape::Sphere { .. })
+                        && c.origin.xyz_m == leg.foot.center_in_shank_m;
+                    if is_foot {
+                        let h = self.attach(c, child);
+                        let centre = v3(leg.foot.center_in_shank_m);
+                        legs.feet.push((h, centre, leg.foot.radius_m as f32));
+                    } else if self.cfg.leg_ground_collision {
+                        let h = self.attach(c, child);
+                        legs.leg_colliders.push(h);
+                    }
+                }
+                let j = l * JOINTS_PER_LEG + k;
+                legs.q_lower[j] = jm.lower_rad as f32;
+                legs.q_upper[j] = jm.upper_rad as f32;
+                legs.joints.push(self.joint(jm, parent, child));
+                parent = child;
+            }
+        }
+        legs
+    }
+
+    /// The revolute joint `jm` of the multibody between `parent` and `child`.
+    fn joint(
+        &mut self,
+        jm: &robot::Joint,
+        parent: RigidBodyHandle,
+        child: RigidBodyHandle,
+    ) -> JointInfo {
+        let axis = v3(jm.axis).normalize();
+        let origin = pose_of(&jm.origin);
+        // Joint frames whose x axis is the rotation axis, identical at q = 0, so rapier's
+        // joint angle is our q and the URDF limits apply as they are.
+        let x_to_axis = Rotation::from_rotation_arc(Vector::X, axis);
+        let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(origin * Pose::from_rotation(x_to_axis))
+            .local_frame2(Pose::from_rotation(x_to_axis))
+            .contacts_enabled(false);
+        if self.cfg.joint_limits {
+            builder = builder.limits(JointAxis::AngX, [jm.lower_rad as f32, jm.upper_rad as f32]);
+        }
+        let handle = self
+            .world
+            .multibody_joints
+            .insert(parent, child, builder.build(), true)
+            .expect("the legs form a tree under the trunk");
+        let (_, link_id) = self
+            .world
+            .multibody_joints
+            .get(handle)
+            .expect("just inserted");
+        JointInfo {
+            parent,
+            child,
+            handle,
+            link_id,
+            origin,
+            axis,
+        }
+    }
+}
+
 /// The actuator in a snapshot as snapshots held it before per-role limits existed: kp, kd,
 /// one peak torque and one no-load speed (bincode has no tags to tell layouts apart), so
 /// the environments in older checkpoints still restore.
@@ -277,144 +426,38 @@ fn articulated_step(
 
 impl Sim {
     /// Builds the robot standing in pose `q_ref` with its feet on `terrain` near the origin.
-    /// Long because it is the one place that turns the robot model into rapier objects
-    /// (ground, trunk and links with their mass properties, the multibody's joints and
-    /// armature, colliders and groups), in the order rapier needs them.
+    /// The robot of `model` in a world of its own on `terrain`, at rest at q_ref.
     pub fn new(model: &RobotModel, cfg: &SimConfig, terrain: Terrain) -> Sim {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity_m_s2 as f32);
-        world.integration_parameters.dt = cfg.dt_s as f32;
-        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
-        let contact = SpringCoefficients::new(
-            cfg.contact_frequency_hz as f32,
-            cfg.contact_damping_ratio as f32,
-        );
-        world.integration_parameters.contact_softness = contact;
-        world.integration_parameters.static_contact_softness = contact;
-
-        let robot_groups = InteractionGroups::new(GROUP_ROBOT, GROUP_GROUND, Default::default());
-        let ground_groups = InteractionGroups::new(GROUP_GROUND, GROUP_ROBOT, Default::default());
-        let friction = cfg.friction as f32;
-
-        let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
-        let ground = world.colliders.insert_with_parent(
+        let mut b = Builder::new(cfg);
+        let ground_body = b.world.bodies.insert(RigidBodyBuilder::fixed());
+        let ground = b.world.colliders.insert_with_parent(
             terrain
                 .collider()
-                .friction(friction)
-                .collision_groups(ground_groups),
+                .friction(b.friction)
+                .collision_groups(b.ground_groups),
             ground_body,
-            &mut world.bodies,
+            &mut b.world.bodies,
         );
-
-        let mut nominal = Vec::with_capacity(NUM_BODIES);
-        let mut new_body = |world: &mut PhysicsWorld, b: &robot::Body| {
-            let handle = world.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .can_sleep(false)
-                    .additional_mass_properties(mass_props(&b.inertial, 1.0, 1.0)),
-            );
-            nominal.push(NominalBody {
-                handle,
-                inertial: b.inertial,
-            });
-            handle
-        };
-        let collider = |s: &robot::Collider| {
-            ColliderBuilder::new(shape_of(&s.shape))
-                .position(pose_of(&s.origin))
-                .density(0.0)
-                .friction(friction)
-                .collision_groups(robot_groups)
-        };
-
-        let trunk = new_body(&mut world, &model.trunk);
+        let trunk = b.body(&model.trunk);
         if cfg.fix_base {
-            world.bodies[trunk].set_body_type(RigidBodyType::Fixed, true);
+            b.world.bodies[trunk].set_body_type(RigidBodyType::Fixed, true);
         }
         let trunk_colliders: Vec<ColliderHandle> = model
             .trunk
             .colliders
             .iter()
-            .map(|c| {
-                world
-                    .colliders
-                    .insert_with_parent(collider(c), trunk, &mut world.bodies)
-            })
+            .map(|c| b.attach(c, trunk))
             .collect();
-
-        let mut joints = Vec::with_capacity(NUM_JOINTS);
-        let mut feet = Vec::with_capacity(NUM_LEGS);
-        let mut leg_colliders = Vec::new();
-        let mut q_lower = [0.0; NUM_JOINTS];
-        let mut q_upper = [0.0; NUM_JOINTS];
-        for (l, leg) in model.legs.iter().enumerate() {
-            let mut parent = trunk;
-            for k in 0..JOINTS_PER_LEG {
-                let (jm, bm) = (&leg.joints[k], &leg.bodies[k]);
-                let axis = v3(jm.axis).normalize();
-                let child = new_body(&mut world, bm);
-                let is_shank = k == JOINTS_PER_LEG - 1;
-                for c in &bm.colliders {
-                    let is_foot = is_shank
-                        && matches!(c.shape, robot::Shape::Sphere { .. })
-                        && c.origin.xyz_m == leg.foot.center_in_shank_m;
-                    if is_foot {
-                        let h = world.colliders.insert_with_parent(
-                            collider(c),
-                            child,
-                            &mut world.bodies,
-                        );
-                        feet.push((h, v3(leg.foot.center_in_shank_m), leg.foot.radius_m as f32));
-                    } else if cfg.leg_ground_collision {
-                        let h = world.colliders.insert_with_parent(
-                            collider(c),
-                            child,
-                            &mut world.bodies,
-                        );
-                        leg_colliders.push(h);
-                    }
-                }
-                let origin = pose_of(&jm.origin);
-                // Joint frames whose x axis is the rotation axis, identical at q = 0, so
-                // rapier's joint angle is our q and the URDF limits apply as they are.
-                let x_to_axis = Rotation::from_rotation_arc(Vector::X, axis);
-                let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                    .local_frame1(origin * Pose::from_rotation(x_to_axis))
-                    .local_frame2(Pose::from_rotation(x_to_axis))
-                    .contacts_enabled(false);
-                if cfg.joint_limits {
-                    builder =
-                        builder.limits(JointAxis::AngX, [jm.lower_rad as f32, jm.upper_rad as f32]);
-                }
-                let data = builder.build();
-                let handle = world
-                    .multibody_joints
-                    .insert(parent, child, data, true)
-                    .expect("the legs form a tree under the trunk");
-                let (_, link_id) = world.multibody_joints.get(handle).expect("just inserted");
-                let j = l * JOINTS_PER_LEG + k;
-                q_lower[j] = jm.lower_rad as f32;
-                q_upper[j] = jm.upper_rad as f32;
-                joints.push(JointInfo {
-                    parent,
-                    child,
-                    handle,
-                    link_id,
-                    origin,
-                    axis,
-                });
-                parent = child;
-            }
-        }
-
+        let legs = b.legs(model, trunk);
+        let Builder { world, nominal, .. } = b;
         let articulated = (cfg.engine == Engine::Articulated).then(|| {
             articulated_step(
                 &world,
                 ground,
-                &joints[0],
+                &legs.joints[0],
                 &trunk_colliders,
-                &feet,
-                &leg_colliders,
+                &legs.feet,
+                &legs.leg_colliders,
             )
         });
         let mut sim = Sim {
@@ -427,15 +470,15 @@ impl Sim {
             sensors: SensorHistory::new(((cfg.sensor_history_s / cfg.dt_s).ceil() as usize).max(1)),
             abs_tau_sum: [0.0; NUM_JOINTS],
             abs_tau_steps: 0,
-            joints: joints.try_into().expect("12 joints"),
-            feet: feet.try_into().expect("4 feet"),
+            joints: legs.joints.try_into().expect("12 joints"),
+            feet: legs.feet.try_into().expect("4 feet"),
             trunk_colliders,
             ground,
             terrain,
             q_target: [0.0; NUM_JOINTS],
             motor_commands: None,
-            q_lower,
-            q_upper,
+            q_lower: legs.q_lower,
+            q_upper: legs.q_upper,
             tau: [0.0; NUM_JOINTS],
             push_force_world: Vector::ZERO,
             steady_force_world: Vector::ZERO,
@@ -449,27 +492,32 @@ impl Sim {
         );
         let q = model.q_ref_rad().map(|v| v as f32);
         sim.reset(Vector::ZERO, 0.0, &q, 0.0);
-        // The articulated step solves the pairs in the order rapier's pipeline does: the
-        // order its broad phase found them in (its contact graph's), which the reset's
-        // refresh step has just established and which stays fixed (every robot collider
-        // overlaps the ground's bounding box for good).
-        if let Some(a) = &mut sim.articulated {
-            let ground = sim.ground;
-            let order: Vec<ColliderHandle> = sim
-                .world
-                .narrow_phase
-                .contact_pairs()
-                .map(|p| {
-                    if p.collider1 == ground {
-                        p.collider2
-                    } else {
-                        p.collider1
-                    }
-                })
-                .collect();
-            a.contacts.order_pairs_as(&order);
-        }
+        sim.order_articulated_pairs();
         sim
+    }
+
+    /// The articulated step solves the pairs in the order rapier's pipeline does: the
+    /// order its broad phase found them in (its contact graph's), which the reset's
+    /// refresh step has just established and which stays fixed (every robot collider
+    /// overlaps the ground's bounding box for good).
+    fn order_articulated_pairs(&mut self) {
+        let Some(a) = &mut self.articulated else {
+            return;
+        };
+        let ground = self.ground;
+        let order: Vec<ColliderHandle> = self
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .map(|p| {
+                if p.collider1 == ground {
+                    p.collider2
+                } else {
+                    p.collider1
+                }
+            })
+            .collect();
+        a.contacts.order_pairs_as(&order);
     }
 
     /// Places the robot at horizontal position `xy` (z ignored), heading `yaw_rad`, joints at
