@@ -9,7 +9,9 @@
 //! scored from `SCORE_FROM_S`.
 //!
 //! `cargo run --release --example rg_probe -- POLICY [--robot PROFILE] [--half all|stance|swing]
-//!  [--offsets -0.3,0,0.3] [--speeds 0.3,0.55,1.05,2]` prints CSV on stdout.
+//!  [--legs all|fore|hind] [--offsets -0.3,0,0.3] [--speeds 0.3,0.55,1.05,2]` prints CSV on
+//! stdout; with `--legs` only the fore (FR, FL) or hind (RR, RL) legs' RGs are offset, and
+//! the CSV gives the fore and hind legs' duty factors apart.
 
 use std::path::PathBuf;
 
@@ -34,10 +36,30 @@ enum Half {
     Swing,
 }
 
+/// Which legs' RG outputs are offset.
+#[derive(Clone, Copy, PartialEq)]
+enum Legs {
+    All,
+    Fore,
+    Hind,
+}
+
+impl Legs {
+    /// Whether leg `l` (FR, FL, RR, RL) is one of them.
+    fn has(self, l: usize) -> bool {
+        match self {
+            Legs::All => true,
+            Legs::Fore => l < NUM_LEGS / 2,
+            Legs::Hind => l >= NUM_LEGS / 2,
+        }
+    }
+}
+
 struct Args {
     policy: PathBuf,
     robot: Option<PathBuf>,
     half: Half,
+    legs: Legs,
     offsets: Vec<f32>,
     speeds: Vec<f32>,
 }
@@ -58,6 +80,7 @@ fn args() -> Args {
         policy: PathBuf::new(),
         robot: None,
         half: Half::All,
+        legs: Legs::All,
         offsets: vec![-0.3, -0.15, 0.0, 0.15, 0.3],
         speeds: vec![0.3, 0.55, 1.05, 2.0],
     };
@@ -71,6 +94,14 @@ fn args() -> Args {
                     "stance" => Half::Stance,
                     "swing" => Half::Swing,
                     h => panic!("--half is all, stance or swing, not {h}"),
+                }
+            }
+            "--legs" => {
+                a.legs = match val().as_str() {
+                    "all" => Legs::All,
+                    "fore" => Legs::Fore,
+                    "hind" => Legs::Hind,
+                    l => panic!("--legs is all, fore or hind, not {l}"),
                 }
             }
             "--offsets" => a.offsets = list(&val()),
@@ -93,6 +124,8 @@ struct Cell {
     steps: usize,
     falls: usize,
     stride: StrideSums,
+    /// Steps with each leg's foot down.
+    down: [usize; NUM_LEGS],
 }
 
 fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f32, d: f32) -> Cell {
@@ -116,6 +149,7 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
         steps: 0,
         falls: 0,
         stride: StrideSums::new(c.env.policy_dt_s, range),
+        down: [0; NUM_LEGS],
     };
     let steps = (EPISODE_S / c.env.policy_dt_s).round() as usize;
     let from = (SCORE_FROM_S / c.env.policy_dt_s).round() as usize;
@@ -135,7 +169,7 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
                     Half::Stance => stance,
                     Half::Swing => !stance,
                 };
-                if on {
+                if on && a.legs.has(leg) {
                     act[i] += d;
                 }
             }
@@ -147,6 +181,9 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
                 }
                 cell.vx += st.base_lin_vel_body.x as f64;
                 cell.steps += 1;
+                for (l, &c) in st.foot_contact.iter().enumerate() {
+                    cell.down[l] += c as usize;
+                }
                 let rh = env.rhythm();
                 cell.stride
                     .push(Some(&st.foot_contact), Some((&rh.phase, &rh.freq_hz)));
@@ -179,6 +216,8 @@ fn main() {
         "rg_frequency_stance_hz",
         "rg_frequency_swing_hz",
         "duty_factor",
+        "duty_fore",
+        "duty_hind",
         "total",
     ];
     header.extend(TERM_NAMES);
@@ -198,6 +237,8 @@ fn main() {
                 fmt(m.rg_frequency_stance_hz),
                 fmt(m.rg_frequency_swing_hz),
                 fmt(m.duty_factor),
+                format!("{:.3}", (cell.down[0] + cell.down[1]) as f64 / (2.0 * n)),
+                format!("{:.3}", (cell.down[2] + cell.down[3]) as f64 / (2.0 * n)),
                 format!("{:.4}", terms.iter().sum::<f64>()),
             ];
             row.extend(terms.iter().map(|t| format!("{t:.4}")));
