@@ -180,6 +180,88 @@ fn tensorboard_events(dir: &std::path::Path) -> Vec<TbEvent> {
     out
 }
 
+/// Checks that `dir`'s TensorBoard events hold its metrics.csv (`header` its text): one
+/// event per iteration with every column but the step, and the tracking figures at the
+/// checkpoint (iteration 3).
+fn tensorboard_matches_metrics(dir: &std::path::Path, header: &str) {
+    let events = tensorboard_events(dir);
+    assert_eq!(events[0].file_version.as_deref(), Some("brain.Event:2"));
+    let steps: Vec<i64> = events[1..].iter().map(|e| e.step).collect();
+    assert_eq!(steps, [1, 2, 3]);
+    let scalar = |e: &TbEvent, tag: &str| {
+        let v = e
+            .summary
+            .as_ref()
+            .unwrap()
+            .value
+            .iter()
+            .find(|v| v.tag == tag);
+        v.unwrap_or_else(|| panic!("no {tag}"))
+            .simple_value
+            .unwrap() as f64
+    };
+    let k_c = metrics_column(dir, "k_c");
+    let reward = metrics_column(dir, "reward_rg_phase");
+    for (k, e) in events[1..].iter().enumerate() {
+        assert!((scalar(e, "ppo/k_c") - k_c[k]).abs() <= 1e-6 * k_c[k]);
+        assert!((scalar(e, "reward/reward_rg_phase") - reward[k]).abs() <= 1e-6);
+        let n = e.summary.as_ref().unwrap().value.len();
+        let columns = header.lines().next().unwrap().split(',').count();
+        assert_eq!(
+            n,
+            columns - 1 + if k == 2 { 3 } else { 0 },
+            "every column but the step"
+        );
+    }
+    let tracking = std::fs::read_to_string(dir.join("tracking.csv")).unwrap();
+    let e_vx: f64 = tracking
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(3)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((scalar(&events[3], "tracking/e_vx") - e_vx).abs() < 1e-5);
+}
+
+/// Every row of `d`'s metrics.csv without its timing columns.
+fn learning_columns(d: &std::path::Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let timing = ["wall_s", "samples_per_s", "collect_s", "update_s"];
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .zip(&header)
+                .filter(|(_, h)| !timing.contains(h))
+                .map(|(v, _)| v.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// The last row of `d`'s tracking.csv without its wall time.
+fn last_tracking_row(d: &std::path::Path) -> Vec<String> {
+    let t = std::fs::read_to_string(d.join("tracking.csv")).unwrap();
+    let last: Vec<String> = t
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
+    vec![
+        last[0].clone(),
+        last[1].clone(),
+        last[3].clone(),
+        last[4].clone(),
+        last[5].clone(),
+    ]
+}
+
 #[test]
 fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
     let dir = std::env::temp_dir().join(format!("rhyloc-train-{}", std::process::id()));
@@ -216,46 +298,7 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         );
     }
     // TensorBoard's event file holds the same figures, one event per iteration.
-    let events = tensorboard_events(&dir);
-    assert_eq!(events[0].file_version.as_deref(), Some("brain.Event:2"));
-    let steps: Vec<i64> = events[1..].iter().map(|e| e.step).collect();
-    assert_eq!(steps, [1, 2, 3]);
-    let scalar = |e: &TbEvent, tag: &str| {
-        let v = e
-            .summary
-            .as_ref()
-            .unwrap()
-            .value
-            .iter()
-            .find(|v| v.tag == tag);
-        v.unwrap_or_else(|| panic!("no {tag}"))
-            .simple_value
-            .unwrap() as f64
-    };
-    let k_c = metrics_column(&dir, "k_c");
-    let reward = metrics_column(&dir, "reward_rg_phase");
-    for (k, e) in events[1..].iter().enumerate() {
-        assert!((scalar(e, "ppo/k_c") - k_c[k]).abs() <= 1e-6 * k_c[k]);
-        assert!((scalar(e, "reward/reward_rg_phase") - reward[k]).abs() <= 1e-6);
-        let n = e.summary.as_ref().unwrap().value.len();
-        let columns = header.lines().next().unwrap().split(',').count();
-        assert_eq!(
-            n,
-            columns - 1 + if k == 2 { 3 } else { 0 },
-            "every column but the step"
-        );
-    }
-    let tracking = std::fs::read_to_string(dir.join("tracking.csv")).unwrap();
-    let e_vx: f64 = tracking
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .nth(3)
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!((scalar(&events[3], "tracking/e_vx") - e_vx).abs() < 1e-5);
+    tensorboard_matches_metrics(&dir, &header);
     let last = dir.join("last.safetensors");
     succeeds(&[
         "train",
@@ -287,45 +330,13 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         straight.to_str().unwrap(),
         "--quiet",
     ]);
-    let learning = |d: &std::path::Path| -> Vec<Vec<String>> {
-        let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
-        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-        let timing = ["wall_s", "samples_per_s", "collect_s", "update_s"];
-        text.lines()
-            .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .zip(&header)
-                    .filter(|(_, h)| !timing.contains(h))
-                    .map(|(v, _)| v.to_string())
-                    .collect()
-            })
-            .collect()
-    };
-    let (resumed, uninterrupted) = (learning(&dir), learning(&straight));
+    let (resumed, uninterrupted) = (learning_columns(&dir), learning_columns(&straight));
     assert_eq!(resumed.len(), 4);
     assert_eq!(
         resumed, uninterrupted,
         "resumed and uninterrupted runs differ"
     );
-    let tracking_row = |d: &std::path::Path| -> Vec<String> {
-        let t = std::fs::read_to_string(d.join("tracking.csv")).unwrap();
-        let last: Vec<String> = t
-            .lines()
-            .last()
-            .unwrap()
-            .split(',')
-            .map(String::from)
-            .collect();
-        vec![
-            last[0].clone(),
-            last[1].clone(),
-            last[3].clone(),
-            last[4].clone(),
-            last[5].clone(),
-        ]
-    };
-    assert_eq!(tracking_row(&dir), tracking_row(&straight));
+    assert_eq!(last_tracking_row(&dir), last_tracking_row(&straight));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&straight).ok();
 }
