@@ -535,6 +535,54 @@ fn ctrl_c_finishes_the_iteration_and_leaves_a_usable_checkpoint() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Checks an `eval --log` of the 11-episode evaluation against its `per_episode` results:
+/// one frame set per policy step, each episode announced and closed, at i · (2 s + 1 s gap).
+fn logged_episodes_match(log: &std::path::Path, per_episode: &serde_json::Value) {
+    let bytes = std::fs::read(log).unwrap();
+    let mut tf_times = Vec::new();
+    let mut episodes = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        match m.channel.topic.as_str() {
+            "/tf" => tf_times.push(m.log_time),
+            "/episode" => episodes.push((
+                m.log_time,
+                serde_json::from_slice::<serde_json::Value>(&m.data).unwrap(),
+            )),
+            _ => {}
+        }
+    }
+    assert_eq!(tf_times.len(), 11 * 200, "one frame set per policy step");
+    assert_eq!(episodes.len(), 22, "each episode announced and closed");
+    // Episode i runs from i · (2 s + 1 s gap); its closing note carries its result.
+    let (t3, note3) = &episodes[6];
+    assert_eq!((*t3, note3["index"].as_u64()), (9_000_000_000, Some(3)));
+    assert_eq!(note3["command"], per_episode[3]["command"]);
+    assert_eq!(
+        episodes[7].1["result"], per_episode[3],
+        "the logged episode is the evaluated one"
+    );
+}
+
+/// The frames of an `eval --video` GIF at 480 × 270, read back by the gif crate's decoder:
+/// the first whole, the others the rectangle that changed, 3 hundredths of a second each.
+fn gif_frames(path: &std::path::Path) -> usize {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut gif = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    assert_eq!((gif.width(), gif.height()), (480, 270));
+    let mut frames = 0;
+    while let Some(f) = gif.read_next_frame().unwrap() {
+        assert!(f.left + f.width <= 480 && f.top + f.height <= 270);
+        assert_eq!(f.delay, 3, "hundredths of a second");
+        if frames == 0 {
+            assert_eq!((f.width, f.height), (480, 270));
+        }
+        frames += 1;
+    }
+    frames
+}
+
 #[test]
 fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     let dir = std::env::temp_dir().join(format!("rhyloc-eval-{}", std::process::id()));
@@ -592,30 +640,7 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
     // --log records the evaluation's 11 episodes one after another for Foxglove.
     let log = dir.join("eval.mcap");
     hills(&["--seed", "1", "--log", log.to_str().unwrap()]);
-    let bytes = std::fs::read(&log).unwrap();
-    let mut tf_times = Vec::new();
-    let mut episodes = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        match m.channel.topic.as_str() {
-            "/tf" => tf_times.push(m.log_time),
-            "/episode" => episodes.push((
-                m.log_time,
-                serde_json::from_slice::<serde_json::Value>(&m.data).unwrap(),
-            )),
-            _ => {}
-        }
-    }
-    assert_eq!(tf_times.len(), 11 * 200, "one frame set per policy step");
-    assert_eq!(episodes.len(), 22, "each episode announced and closed");
-    // Episode i runs from i · (2 s + 1 s gap); its closing note carries its result.
-    let (t3, note3) = &episodes[6];
-    assert_eq!((*t3, note3["index"].as_u64()), (9_000_000_000, Some(3)));
-    assert_eq!(note3["command"], a[3]["command"]);
-    assert_eq!(
-        episodes[7].1["result"], a[3],
-        "the logged episode is the evaluated one"
-    );
+    logged_episodes_match(&log, &a);
     fails_with(
         &[
             "eval",
@@ -648,54 +673,34 @@ fn eval_reports_tracking_falls_and_trot_score_for_a_checkpoint() {
         v["per_episode"][0]["command"],
         serde_json::json!([1.0, 0.0, 0.5])
     );
-    let mut opts = gif::DecodeOptions::new();
-    opts.set_color_output(gif::ColorOutput::RGBA);
-    let mut gif = opts
-        .read_info(std::fs::File::open(&gif_path).unwrap())
-        .unwrap();
-    assert_eq!((gif.width(), gif.height()), (480, 270));
-    let mut frames = 0;
-    while let Some(f) = gif.read_next_frame().unwrap() {
-        // The first frame whole, the others the rectangle that changed.
-        assert!(f.left + f.width <= 480 && f.top + f.height <= 270);
-        assert_eq!(f.delay, 3, "hundredths of a second");
-        if frames == 0 {
-            assert_eq!((f.width, f.height), (480, 270));
-        }
-        frames += 1;
-    }
-    assert_eq!(frames, 66);
-    fails_with(
-        &[
-            "eval",
-            "--checkpoint",
-            ck.to_str().unwrap(),
+    assert_eq!(gif_frames(&gif_path), 66);
+    for (flag, value, message) in [
+        (
             "--video",
             "v.avi",
-        ],
-        "--video: v.avi: the extension must be .mp4 or .gif",
-    );
-    fails_with(
-        &[
-            "eval",
-            "--checkpoint",
-            ck.to_str().unwrap(),
+            "--video: v.avi: the extension must be .mp4 or .gif",
+        ),
+        (
             "--video",
             "no/such/dir/v.mp4",
-        ],
-        "no/such/dir/v.mp4.tmp: cannot create video",
-    );
-    fails_with(
-        &[
-            "eval",
-            "--checkpoint",
-            ck.to_str().unwrap(),
+            "no/such/dir/v.mp4.tmp: cannot create video",
+        ),
+        (
             "--command",
             "1,0",
-        ],
-        "--command 1,0: expected three numbers vx,vy,wz",
-    );
+            "--command 1,0: expected three numbers vx,vy,wz",
+        ),
+    ] {
+        fails_with(
+            &["eval", "--checkpoint", ck.to_str().unwrap(), flag, value],
+            message,
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn eval_refuses_bad_input_in_one_line() {
     for flag in ["--checkpoint", "--policy"] {
         fails_with(
             &["eval", flag, "no.safetensors"],
@@ -1392,6 +1397,153 @@ fn sweep_set_overrides_reach_every_job_config_and_the_plan() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `--run`: a one-job sweep of 2 iterations into `one`, interrupted after 1 (its line run
+/// with `--iterations 1`), counts as unfinished and continues from its checkpoint when the
+/// sweep runs again. Returns the sweep's `--run` command line.
+fn interrupted_job_continues(one: &std::path::Path) -> Vec<String> {
+    let one_sweep = |iterations: &str| one_sweep_args(one, iterations);
+    succeeds(&as_str(&one_sweep("2")));
+    let line = std::fs::read_to_string(one.join("jobs.txt")).unwrap();
+    let cut = line.trim().replace("--iterations 2", "--iterations 1");
+    let status = Command::new("sh")
+        .arg("-c")
+        .arg(&cut)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success(), "{cut}");
+    let r = succeeds(&["eval", "--sweep", one.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["rows"][0]["iteration"], 1);
+    assert_eq!(v["rows"][0]["verdict"], "unfinished", "{v}");
+    let mut run = one_sweep("2");
+    run.extend(["--run", "-j", "2"].map(String::from));
+    let r = succeeds(&as_str(&run));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 done"));
+    let metrics = std::fs::read_to_string(one.join("runs/rhy_inc_s3/metrics.csv")).unwrap();
+    assert_eq!(
+        metrics.lines().count(),
+        3,
+        "header and iterations 1 and 2: {metrics}"
+    );
+    let log = std::fs::read_to_string(one.join("logs/rhy_inc_s3.log")).unwrap();
+    assert!(log.contains("done after 2 iterations"), "{log}");
+    run
+}
+
+/// Two experiments side by side (`dir`, named `experiment`, and `one`) need a common
+/// `--out`; each keeps its name.
+fn two_experiments_keep_their_names(
+    dir: &std::path::Path,
+    one: &std::path::Path,
+    experiment: &str,
+) {
+    let d = dir.to_str().unwrap();
+    fails_with(
+        &["eval", "--sweep", d, "--sweep", one.to_str().unwrap()],
+        "--out",
+    );
+    let both = dir.join("both");
+    let r = succeeds(&[
+        "eval",
+        "--sweep",
+        d,
+        "--sweep",
+        one.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let experiments: Vec<&str> = v["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["experiment"].as_str().unwrap())
+        .collect();
+    assert_eq!(experiments, [experiment, experiment, "one"], "{v}");
+    assert_eq!(v["modes"][2]["unfinished"], 0, "{v}");
+}
+
+/// `rhyloc sweep` of configs/quick.toml, seed 3 only, `iterations` long, into `one`.
+fn one_sweep_args(one: &std::path::Path, iterations: &str) -> Vec<String> {
+    [
+        "sweep",
+        "--config",
+        "configs/quick.toml",
+        "--seeds",
+        "3",
+        "--iterations",
+        iterations,
+        "--out",
+        one.to_str().unwrap(),
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+/// The one-job sweep `one`, finished by `run` (its `--run` command line), keeps its job's
+/// verdict beside the run: with the run's checkpoints deleted the table reads the same row
+/// from it, and running the sweep again does not train the job afresh.
+fn kept_verdict_outlives_the_checkpoints(one: &std::path::Path, run: &[String]) {
+    let one_dir = one.to_str().unwrap();
+    let run3 = one.join("runs/rhy_inc_s3");
+    let row_of = |args: &[&str]| -> serde_json::Value {
+        let r = succeeds(args);
+        let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        v["rows"][0].clone()
+    };
+    let measured = row_of(&["eval", "--sweep", one_dir, "--json"]);
+    assert_eq!(measured["kept"], false, "{measured}");
+    assert!(run3.join("verdict.json").exists());
+    assert_eq!(measured["legs"].as_array().unwrap().len(), 4, "{measured}");
+    std::fs::remove_file(run3.join("last.safetensors")).unwrap();
+    std::fs::remove_file(run3.join("policy.safetensors")).ok();
+    std::fs::remove_dir_all(run3.join("checkpoints")).ok();
+    let kept = row_of(&["eval", "--sweep", one_dir, "--json"]);
+    assert_eq!(kept["kept"], true, "{kept}");
+    for key in [
+        "iteration",
+        "verdict",
+        "leg",
+        "trot_score",
+        "pattern",
+        "pairs",
+        "legs",
+        "e_vx",
+        "e_wz",
+    ] {
+        assert_eq!(kept[key], measured[key], "{key}: {kept} / {measured}");
+    }
+    let runs_csv = std::fs::read_to_string(one.join("sweep_runs.csv")).unwrap();
+    let header: Vec<&str> = runs_csv.lines().next().unwrap().split(',').collect();
+    let cells: Vec<&str> = runs_csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(header.len(), cells.len(), "{runs_csv}");
+    let col = |name: &str| cells[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("verdict"), measured["verdict"].as_str().unwrap());
+    assert_eq!(col("pattern"), measured["pattern"].as_str().unwrap());
+    assert_eq!(
+        col("touchdowns_RL"),
+        measured["legs"][3]["touchdowns"].to_string()
+    );
+    let metrics_before = std::fs::read(run3.join("metrics.csv")).unwrap();
+    let r = succeeds(&as_str(run));
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 kept, not run"),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(!run3.join("last.safetensors").exists(), "not retrained");
+    assert_eq!(
+        std::fs::read(run3.join("metrics.csv")).unwrap(),
+        metrics_before
+    );
+    // A kept verdict that cannot be read is named, never a reason to retrain over it.
+    std::fs::write(run3.join("verdict.json"), "{").unwrap();
+    fails_with(&as_str(run), "verdict.json");
+    fails_with(&["eval", "--sweep", one_dir], "verdict.json");
+}
+
 #[test]
 fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     let dir = std::env::temp_dir().join(format!("rhyloc-sweep-{}", std::process::id()));
@@ -1499,139 +1651,19 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(dir.join("sweep_runs.csv").exists());
 
-    // --run: a one-job sweep of 2 iterations, interrupted after 1 (its line run with
-    // `--iterations 1`), counts as unfinished and continues from its checkpoint when the
-    // sweep runs again.
     let one = dir.join("one");
-    let one_sweep = |iterations: &str| -> Vec<String> {
-        [
-            "sweep",
-            "--config",
-            "configs/quick.toml",
-            "--seeds",
-            "3",
-            "--iterations",
-            iterations,
-            "--out",
-            one.to_str().unwrap(),
-        ]
-        .map(String::from)
-        .to_vec()
-    };
-    succeeds(&as_str(&one_sweep("2")));
-    let line = std::fs::read_to_string(one.join("jobs.txt")).unwrap();
-    let cut = line.trim().replace("--iterations 2", "--iterations 1");
-    let status = Command::new("sh")
-        .arg("-c")
-        .arg(&cut)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .status()
-        .unwrap();
-    assert!(status.success(), "{cut}");
-    let r = succeeds(&["eval", "--sweep", one.to_str().unwrap(), "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    assert_eq!(v["rows"][0]["iteration"], 1);
-    assert_eq!(v["rows"][0]["verdict"], "unfinished", "{v}");
-    let mut run = one_sweep("2");
-    run.extend(["--run", "-j", "2"].map(String::from));
-    let r = succeeds(&as_str(&run));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 done"));
-    let metrics = std::fs::read_to_string(one.join("runs/rhy_inc_s3/metrics.csv")).unwrap();
-    assert_eq!(
-        metrics.lines().count(),
-        3,
-        "header and iterations 1 and 2: {metrics}"
-    );
-    let log = std::fs::read_to_string(one.join("logs/rhy_inc_s3.log")).unwrap();
-    assert!(log.contains("done after 2 iterations"), "{log}");
+    let run = interrupted_job_continues(&one);
+    let one_sweep = |iterations: &str| one_sweep_args(&one, iterations);
     // Another plan in the same folder is refused rather than mixed in.
     fails_with(&as_str(&one_sweep("3")), "holds another sweep");
-    // Two experiments side by side need a common --out; each keeps its name.
-    fails_with(
-        &["eval", "--sweep", d, "--sweep", one.to_str().unwrap()],
-        "--out",
-    );
-    let both = dir.join("both");
-    let r = succeeds(&[
-        "eval",
-        "--sweep",
-        d,
-        "--sweep",
-        one.to_str().unwrap(),
-        "--out",
-        both.to_str().unwrap(),
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    let experiments: Vec<&str> = v["modes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|m| m["experiment"].as_str().unwrap())
-        .collect();
-    assert_eq!(experiments, [experiment, experiment, "one"], "{v}");
-    assert_eq!(v["modes"][2]["unfinished"], 0, "{v}");
+    two_experiments_keep_their_names(&dir, &one, experiment);
 
-    // A finished job's verdict is kept beside its run: with the run's checkpoints deleted
-    // the table reads the same row from it, and running the sweep again does not train the
-    // job afresh.
-    let one_dir = one.to_str().unwrap();
-    let run3 = one.join("runs/rhy_inc_s3");
-    let row_of = |args: &[&str]| -> serde_json::Value {
-        let r = succeeds(args);
-        let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-        v["rows"][0].clone()
-    };
-    let measured = row_of(&["eval", "--sweep", one_dir, "--json"]);
-    assert_eq!(measured["kept"], false, "{measured}");
-    assert!(run3.join("verdict.json").exists());
-    assert_eq!(measured["legs"].as_array().unwrap().len(), 4, "{measured}");
-    std::fs::remove_file(run3.join("last.safetensors")).unwrap();
-    std::fs::remove_file(run3.join("policy.safetensors")).ok();
-    std::fs::remove_dir_all(run3.join("checkpoints")).ok();
-    let kept = row_of(&["eval", "--sweep", one_dir, "--json"]);
-    assert_eq!(kept["kept"], true, "{kept}");
-    for key in [
-        "iteration",
-        "verdict",
-        "leg",
-        "trot_score",
-        "pattern",
-        "pairs",
-        "legs",
-        "e_vx",
-        "e_wz",
-    ] {
-        assert_eq!(kept[key], measured[key], "{key}: {kept} / {measured}");
-    }
-    let runs_csv = std::fs::read_to_string(one.join("sweep_runs.csv")).unwrap();
-    let header: Vec<&str> = runs_csv.lines().next().unwrap().split(',').collect();
-    let cells: Vec<&str> = runs_csv.lines().nth(1).unwrap().split(',').collect();
-    assert_eq!(header.len(), cells.len(), "{runs_csv}");
-    let col = |name: &str| cells[header.iter().position(|h| *h == name).unwrap()];
-    assert_eq!(col("verdict"), measured["verdict"].as_str().unwrap());
-    assert_eq!(col("pattern"), measured["pattern"].as_str().unwrap());
-    assert_eq!(
-        col("touchdowns_RL"),
-        measured["legs"][3]["touchdowns"].to_string()
-    );
-    let metrics_before = std::fs::read(run3.join("metrics.csv")).unwrap();
-    let r = succeeds(&as_str(&run));
-    assert!(
-        String::from_utf8_lossy(&r.stderr).contains("job 1/1 rhy_inc_s3 kept, not run"),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-    assert!(!run3.join("last.safetensors").exists(), "not retrained");
-    assert_eq!(
-        std::fs::read(run3.join("metrics.csv")).unwrap(),
-        metrics_before
-    );
-    // A kept verdict that cannot be read is named, never a reason to retrain over it.
-    std::fs::write(run3.join("verdict.json"), "{").unwrap();
-    fails_with(&as_str(&run), "verdict.json");
-    fails_with(&["eval", "--sweep", one_dir], "verdict.json");
+    kept_verdict_outlives_the_checkpoints(&one, &run);
+    std::fs::remove_dir_all(&dir).ok();
+}
 
+#[test]
+fn sweep_refuses_bad_input_in_one_line() {
     fails_with(
         &[
             "sweep",
@@ -1640,7 +1672,7 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
             "--seeds",
             "5..2",
             "--out",
-            d,
+            "runs/never-written",
         ],
         "--seeds: empty range",
     );
@@ -1652,7 +1684,7 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
             "--modes",
             "pos,trot",
             "--out",
-            d,
+            "runs/never-written",
         ],
         "--modes: \"trot\" is not a mode",
     );
@@ -1660,7 +1692,6 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
         &["eval", "--sweep", "no/such/sweep"],
         "no/such/sweep/sweep.json: cannot read the sweep",
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

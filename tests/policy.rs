@@ -112,16 +112,8 @@ fn f64s(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
-/// A logged deploy rebuilt from the ONNX metadata's documented rules and numbers alone
-/// (no rhyloc code): each period's observation from the logged sensors and estimate plus
-/// a q̂ and rhythm evolved from the logged actions; the graph run in tract on it gives the
-/// logged action.
-#[test]
-fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
-    let dir = tmp("meta");
-    let onnx = dir.join("p.onnx");
-    rhyloc::export::export_onnx_file(&shipped(), &onnx).unwrap();
-    let log = dir.join("run.mcap");
+/// A 3 s deploy of the shipped policy logged to `log`, with a change of command at 1.5 s.
+fn deploy_logged(log: &std::path::Path) {
     let opts = deploy::DeployOptions {
         policy: Some(shipped()),
         run: LoopOptions {
@@ -135,13 +127,69 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
                     command: [0.6, 0.2, -0.5],
                 },
             ],
-            log: Some(log.clone()),
+            log: Some(log.to_path_buf()),
             ..LoopOptions::constant([1.0, 0.0, 0.0], 3.0)
         },
         world: MockWorld::flat(3),
         seed: 3,
     };
     deploy::run_sim(&opts, &rhyloc::robot::bundled().unwrap()).unwrap();
+}
+
+/// A log's JSON messages per period (log time), by topic; the robot's view (Foxglove's
+/// protobuf schemas) left out.
+fn json_messages_by_period(
+    log: &std::path::Path,
+) -> BTreeMap<u64, HashMap<String, serde_json::Value>> {
+    let bytes = std::fs::read(log).unwrap();
+    let mut periods: BTreeMap<u64, HashMap<String, serde_json::Value>> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.message_encoding != "json" {
+            continue;
+        }
+        let v = serde_json::from_slice(&m.data).unwrap();
+        periods
+            .entry(m.log_time)
+            .or_default()
+            .insert(m.channel.topic.clone(), v);
+    }
+    periods
+}
+
+/// Gravity's direction in the body frame, Rᵀ(0, 0, −1) for the orientation quaternion
+/// `wxyz`: the third row of R, negated.
+fn gravity_body(wxyz: &[f64]) -> [f64; 3] {
+    let [w, x, y, z] = wxyz[..] else {
+        panic!("a quaternion has 4 numbers, got {wxyz:?}")
+    };
+    [
+        -2.0 * (x * z - w * y),
+        -2.0 * (y * z + w * x),
+        -(1.0 - 2.0 * (x * x + y * y)),
+    ]
+}
+
+/// The ONNX file's graph in tract for one observation of `width` numbers.
+fn tract_plan(onnx: &Path, width: usize) -> std::sync::Arc<TypedRunnableModel> {
+    let mut model = tract_onnx::onnx().model_for_path(onnx).unwrap();
+    model
+        .set_input_fact(0, f32::fact([1, width]).into())
+        .unwrap();
+    model.into_optimized().unwrap().into_runnable().unwrap()
+}
+
+/// A logged deploy rebuilt from the ONNX metadata's documented rules and numbers alone
+/// (no rhyloc code): each period's observation from the logged sensors and estimate plus
+/// a q̂ and rhythm evolved from the logged actions; the graph run in tract on it gives the
+/// logged action.
+#[test]
+fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
+    let dir = tmp("meta");
+    let onnx = dir.join("p.onnx");
+    rhyloc::export::export_onnx_file(&shipped(), &onnx).unwrap();
+    let log = dir.join("run.mcap");
+    deploy_logged(&log);
 
     let meta = onnx_metadata(&onnx);
     let obs_order: Vec<&str> = meta["obs_order"].split(',').collect();
@@ -169,26 +217,8 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
     assert!(meta["period"].contains("step the RG with the RG outputs first"));
     assert!(meta["initial_state"].contains("q_hat = q_ref_rad"));
 
-    // Messages per period, by topic.
-    let bytes = std::fs::read(&log).unwrap();
-    let mut periods: BTreeMap<u64, HashMap<String, serde_json::Value>> = BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        if m.channel.message_encoding != "json" {
-            continue; // the robot's view (Foxglove's protobuf schemas)
-        }
-        let v = serde_json::from_slice(&m.data).unwrap();
-        periods
-            .entry(m.log_time)
-            .or_default()
-            .insert(m.channel.topic.clone(), v);
-    }
-    let mut model = tract_onnx::onnx().model_for_path(&onnx).unwrap();
-    let width = meta["obs_order"].split(',').count();
-    model
-        .set_input_fact(0, f32::fact([1, width]).into())
-        .unwrap();
-    let model = model.into_optimized().unwrap().into_runnable().unwrap();
+    let periods = json_messages_by_period(&log);
+    let model = tract_plan(&onnx, obs_order.len());
 
     let mut q_hat = q_ref.clone();
     let mut phase: Option<Vec<f64>> = None;
@@ -216,15 +246,7 @@ fn the_onnx_metadata_alone_rebuilds_a_logged_deploys_observations() {
         let js = &msgs["/joint_states"];
         let (q, qd) = (f64s(&js["q_rad"]), f64s(&js["qd_rad_s"]));
         let imu = &msgs["/imu"];
-        let [w, x, y, z] = f64s(&imu["quat_wxyz"])[..] else {
-            panic!()
-        };
-        // gravity = R^T (0, 0, -1): the third row of R, negated.
-        let gravity = [
-            -2.0 * (x * z - w * y),
-            -2.0 * (y * z + w * x),
-            -(1.0 - 2.0 * (x * x + y * y)),
-        ];
+        let gravity = gravity_body(&f64s(&imu["quat_wxyz"]));
         let gyro = f64s(&imu["gyro_rad_s"]);
         let vel = f64s(&msgs["/velocity"]["est_body"]);
         let c = &msgs["/command"];
