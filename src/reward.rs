@@ -213,6 +213,14 @@ pub struct RewardParams {
     pub c: [f32; 4],
     pub coef_min: f32,
     pub foot_height_threshold_m: f32,
+    /// Whether k_c multiplies each term: [`Term::curriculum`], less the terms a config
+    /// exempts (`curriculum.exempt`).
+    pub scaled_by_k_c: [bool; NUM_TERMS],
+}
+
+/// Whether k_c scales each term, as [`TERMS`] declares it.
+pub fn curriculum_terms() -> [bool; NUM_TERMS] {
+    TERMS.map(|t| t.curriculum)
 }
 
 /// 1 / max(|x|, min).
@@ -329,8 +337,7 @@ pub fn terms(p: &RewardParams, x: &RewardInput, k_c: f32) -> [f32; NUM_TERMS] {
         foot_height_threshold_m: p.foot_height_threshold_m,
     };
     std::array::from_fn(|i| {
-        let t = &TERMS[i];
-        let v = (t.value)(p.w[i], &k);
-        if t.curriculum { v * k_c } else { v }
+        let v = (TERMS[i].value)(p.w[i], &k);
+        if p.scaled_by_k_c[i] { v * k_c } else { v }
     })
 }

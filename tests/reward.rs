@@ -128,3 +128,25 @@ fn the_gate_reads_term_1_forward_velocity() {
     use rhyloc::reward::{FORWARD_VELOCITY, TERMS};
     assert_eq!(TERMS[FORWARD_VELOCITY].name, "forward_velocity");
 }
+
+#[test]
+fn an_exempt_term_keeps_its_full_weight_at_k_c_zero() {
+    use rhyloc::config::CurriculumConfig;
+    let curriculum = CurriculumConfig {
+        exempt: vec!["rg_phase".into(), "foot_clear".into()],
+        ..CurriculumConfig::default()
+    };
+    let p = reward::RewardParams {
+        scaled_by_k_c: rhyloc::env::scaled_by_k_c(&curriculum),
+        ..reward_params(&RewardConfig::default())
+    };
+    let a = vec![0.0f32; 16];
+    let t = reward::terms(&p, &input(&a, &a, true), 0.0);
+    // The state of the hand-computed test: swing FL above the threshold (term 8, 0.7 · c1 1),
+    // RG and contact agreeing on FR and RL (term 15, 1.0 · 2).
+    close(t[7], 0.7, "foot_clear, exempt");
+    close(t[14], 2.0, "rg_phase, exempt");
+    for i in (3..NUM_TERMS).filter(|i| ![7, 14].contains(i)) {
+        assert_eq!(t[i], 0.0, "{} is still scaled by k_c", TERM_NAMES[i]);
+    }
+}

@@ -817,6 +817,10 @@ pub struct CurriculumConfig {
     /// gait terms then cannot outgrow walking. 0 = the paper's rule, every iteration.
     #[serde(skip_serializing_if = "is_zero")]
     pub tracking_gate: f64,
+    /// Curriculum terms (4–15, by name) that k_c does not scale: they weigh their full
+    /// weight from the first iteration. Empty = the paper's curriculum.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub exempt: Vec<String>,
 }
 
 impl Default for CurriculumConfig {
@@ -825,6 +829,7 @@ impl Default for CurriculumConfig {
             k_c0: 0.3,
             k_d: 0.997,
             tracking_gate: 0.0,
+            exempt: Vec::new(),
         }
     }
 }
@@ -948,10 +953,37 @@ impl Config {
         if self.curriculum.tracking_gate > 0.0 {
             self.validate_tracking_gate(file)?;
         }
+        self.validate_exempt(file)?;
         let samples = (self.ppo.num_steps * self.env.num_envs) as f64;
         self.ppo.validate(file, samples)?;
         self.sim.validate(file)?;
         self.validate_schedule(file)
+    }
+
+    /// `curriculum.exempt` names curriculum terms, each once.
+    fn validate_exempt(&self, file: &str) -> Result<(), Error> {
+        let names = &self.curriculum.exempt;
+        for (i, name) in names.iter().enumerate() {
+            let term = crate::reward::TERMS.iter().find(|t| t.name == name);
+            let msg = match term {
+                None => format!(
+                    "curriculum.exempt: unknown term {name:?} (terms: {})",
+                    crate::reward::TERM_NAMES.join(", ")
+                ),
+                Some(t) if !t.curriculum => {
+                    format!("curriculum.exempt: {name:?} is not a curriculum term (4–15)")
+                }
+                Some(_) if names[..i].contains(name) => {
+                    format!("curriculum.exempt: {name:?} is listed twice")
+                }
+                Some(_) => continue,
+            };
+            return Err(Error::Config {
+                file: file.into(),
+                msg,
+            });
+        }
+        Ok(())
     }
 
     /// The gate compares term 1's reward with its weight, so that weight must stay
@@ -1596,6 +1628,21 @@ mod tests {
             e("[schedule]\nlearning_rate = [[0, 1e-3]]\n").contains("needs ppo.desired_kl = 0")
         );
         assert!(e("[schedule]\nentropy_coef = [[-1, 0.1]]\n").contains("finite and ≥ 0"));
+    }
+
+    #[test]
+    fn curriculum_exempt_names_curriculum_terms_once() {
+        let e = |list: &str| {
+            Config::parse(&format!("[curriculum]\nexempt = {list}\n"), "x.toml")
+                .map(|_| String::new())
+                .unwrap_or_else(|e| e.to_string())
+        };
+        assert_eq!(e(r#"["rg_phase", "foot_stance"]"#), "");
+        assert!(
+            e(r#"["rg_phse"]"#).contains("x.toml: curriculum.exempt: unknown term \"rg_phse\"")
+        );
+        assert!(e(r#"["angular_velocity"]"#).contains("is not a curriculum term"));
+        assert!(e(r#"["twist", "twist"]"#).contains("\"twist\" is listed twice"));
     }
 
     #[test]

@@ -67,6 +67,7 @@ mod tests {
             k_c0: 0.1,
             k_d: 0.99,
             tracking_gate: 0.6,
+            ..CurriculumConfig::default()
         };
         let mut c = Curriculum::new(&cfg);
         c.advance_gated(0.59, 0.1);

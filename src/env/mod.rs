@@ -16,10 +16,10 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
 use crate::action::ActionMode;
-use crate::config::RewardConfig;
 use crate::config::{
     CommandConfig, Config, DragConfig, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
 };
+use crate::config::{CurriculumConfig, RewardConfig};
 use crate::policy::obs::ObsState;
 use crate::policy::{PolicyRuntime, RuntimeSpec};
 use crate::reward::{self, NUM_TERMS, RewardInput, RewardParams};
@@ -55,7 +55,10 @@ impl EnvParams {
         EnvParams {
             mode: e.mode,
             spec: RuntimeSpec::new(cfg, model),
-            reward: reward_params(&cfg.reward),
+            reward: RewardParams {
+                scaled_by_k_c: scaled_by_k_c(&cfg.curriculum),
+                ..reward_params(&cfg.reward)
+            },
             physics_steps_per_policy_step: substeps,
             physics_dt_s: cfg.sim.dt_s,
             episode_steps: (e.episode_s / e.policy_dt_s).round() as u32,
@@ -370,7 +373,20 @@ pub fn reward_params(cfg: &RewardConfig) -> RewardParams {
         c: cfg.c.map(|v| v as f32),
         coef_min: cfg.command_coef_min as f32,
         foot_height_threshold_m: cfg.foot_height_threshold_m as f32,
+        scaled_by_k_c: reward::curriculum_terms(),
     }
+}
+
+/// The terms k_c multiplies: [`reward::TERMS`]' curriculum terms less `curriculum.exempt`
+/// (names checked by the config's validation).
+pub fn scaled_by_k_c(cfg: &CurriculumConfig) -> [bool; NUM_TERMS] {
+    let mut scaled = reward::curriculum_terms();
+    for (i, name) in reward::TERM_NAMES.iter().enumerate() {
+        if cfg.exempt.iter().any(|e| e == name) {
+            scaled[i] = false;
+        }
+    }
+    scaled
 }
 
 /// Whether environment `index` is on the hills, spreading a `fraction` of all
