@@ -29,6 +29,14 @@ pub struct ImuSample {
     pub stamp_s: f64,
 }
 
+impl ImuSample {
+    /// The orientation body → world in f64.
+    pub fn orientation(&self) -> nalgebra::UnitQuaternion<f64> {
+        let [w, x, y, z] = self.quat_wxyz.map(|v| v as f64);
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+    }
+}
+
 /// What the robot reports each control period.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SensorFrame {

@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use super::Period;
+use super::period::Period;
 use super::safety::Notice;
 use crate::error::Error;
 use crate::robot::RobotModel;
@@ -91,7 +91,7 @@ pub fn write_period(l: &mut McapLog, p: &Period) {
     let Some((f, imu, est)) = p.sensed else {
         return;
     };
-    let qi = super::quat_of(imu);
+    let qi = imu.orientation();
     let estimated = Estimated {
         pose_world: nalgebra::Isometry3::from_parts(est.pos_world.into(), qi),
         vel_body_mps: est.vel_body,

@@ -5,6 +5,7 @@
 //! - [`safety`]: checks on every frame; any fault latches a damping safe mode
 //! - [`estimator`]: the linear Kalman filter with RG-phase contacts
 //! - [`log`]: the MCAP log
+//! - [`period`]: what one control period did, the estimate acted on, a safe-mode entry
 //! - [`parse`]: command-line values and schedule files
 //! - [`rhythm_stats`]: the RG in stance and swing, swing and flight shares, `--plot`
 //!
@@ -17,6 +18,7 @@ pub mod estimator;
 pub mod log;
 pub mod mock;
 pub mod parse;
+pub mod period;
 pub mod rhythm_stats;
 pub mod safety;
 pub mod teleop;
@@ -24,7 +26,7 @@ pub mod teleop;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -41,9 +43,10 @@ use mock::{MockDriver, MockWorld};
 pub use parse::{
     TimedCommand, command_at, joint_index, parse_command, parse_drag, parse_fault, read_schedule,
 };
+pub use period::{Estimate, Period, SafeModeEvent};
 use rhythm_stats::RhythmStats;
 pub use rhythm_stats::{RhythmReport, RhythmShare};
-use safety::{Notice, Safety};
+use safety::Safety;
 
 /// Speeds, estimator errors and the rhythm are scored from this time on (s) unless
 /// `LoopOptions::score_from_s` says otherwise: after the start-up transient.
@@ -116,13 +119,6 @@ pub struct DeployOptions {
     pub seed: u64,
 }
 
-/// A safe-mode entry.
-#[derive(Clone, Debug, Serialize)]
-pub struct SafeModeEvent {
-    pub t_s: f64,
-    pub reason: String,
-}
-
 /// What a run did. The fields from ground truth are `None` on a driver without it.
 #[derive(Clone, Debug, Serialize)]
 pub struct DeploySummary {
@@ -149,36 +145,6 @@ pub struct DeploySummary {
     pub latency_ms: Option<f64>,
     pub fell: Option<bool>,
     pub log: Option<PathBuf>,
-}
-
-/// What one control period did, for the log and for tests.
-#[derive(Clone, Debug)]
-pub struct Period<'a> {
-    pub t_s: f64,
-    pub command: [f32; 3],
-    /// The observation and the action, when the policy acted this period.
-    pub obs: Option<&'a [f32]>,
-    pub action: Option<&'a [f32]>,
-    /// The runtime after the action (rhythm stepped, q̂ updated).
-    pub runtime: &'a PolicyRuntime,
-    pub motor: &'a [MotorCommand; NUM_JOINTS],
-    /// The frame and IMU sample acted on, and the estimate then; `None` before the first.
-    pub sensed: Option<(&'a SensorFrame, &'a ImuSample, &'a Estimate)>,
-    pub truth: Option<&'a crate::sim::RobotState>,
-    /// What the checks noticed this period, and the safe-mode entry if it began now.
-    pub notices: &'a [Notice],
-    pub safe_mode_entered: Option<&'a SafeModeEvent>,
-}
-
-/// The Kalman filter's estimate in one period.
-#[derive(Clone, Copy, Debug)]
-pub struct Estimate {
-    /// Base velocity, body frame (m/s).
-    pub vel_body: Vector3<f64>,
-    /// Base position, world frame (m).
-    pub pos_world: Vector3<f64>,
-    /// The velocity of the filter without RG contacts (`--compare-estimators`).
-    pub vel_body_no_rg: Option<Vector3<f64>>,
 }
 
 /// `rhyloc deploy --sim`: the policy on the mock robot; returns the summary (the log, if
@@ -383,7 +349,7 @@ impl Estimation {
     /// Starts at rest from the first frame: orientation from the IMU, the feet on the
     /// ground (z = 0) where the leg kinematics put them.
     fn start(kin: Kinematics, f: &SensorFrame, imu: &ImuSample, opts: &LoopOptions) -> Self {
-        let r = quat_of(imu);
+        let r = imu.orientation();
         let q = to_f64(&f.q_rad);
         let h0 = -(0..NUM_LEGS)
             .map(|l| (r * kin.foot_pos_body(l, estimator::leg(&q, l))).z)
@@ -410,7 +376,7 @@ impl Estimation {
         let (q, qd) = (to_f64(&f.q_rad), to_f64(&f.qd_rad_s));
         let input = |cp| EstimatorInput {
             dt_s,
-            orientation: quat_of(imu),
+            orientation: imu.orientation(),
             gyro_body: v3(imu.gyro_rad_s),
             accel_body: v3(imu.accel_m_s2),
             q: &q,
@@ -536,7 +502,7 @@ pub fn run<D: Driver>(
         };
         let est = estimation.get_or_insert_with(|| Estimation::start(kin.clone(), &f, &imu, opts));
         est.step(dt, &f, &imu, &runtime);
-        let r = quat_of(&imu);
+        let r = imu.orientation();
         let v_est_body = r.inverse() * est.kalman.velocity_world();
         let v_no_rg_body = est.no_rg.as_ref().map(|e| r.inverse() * e.velocity_world());
         let estimate = Estimate {
@@ -608,7 +574,7 @@ fn enter_safe_mode(safe: &mut Vec<SafeModeEvent>, t_s: f64, reason: String) {
 /// What the policy sees from the estimate: the filter's velocity, the gyro, gravity from
 /// the IMU's orientation, the encoders.
 fn estimated_obs_state(f: &SensorFrame, imu: &ImuSample, v_est_body: &Vector3<f64>) -> ObsState {
-    let g = quat_of(imu).inverse() * Vector3::new(0.0, 0.0, -1.0);
+    let g = imu.orientation().inverse() * Vector3::new(0.0, 0.0, -1.0);
     ObsState {
         lin_vel_body: Vector::new(
             v_est_body.x as f32,
@@ -641,11 +607,6 @@ fn true_obs_state(g: &dyn driver::GroundTruth, f: &SensorFrame) -> Result<ObsSta
         q_rad: f.q_rad,
         qd_rad_s: f.qd_rad_s,
     })
-}
-
-fn quat_of(imu: &ImuSample) -> UnitQuaternion<f64> {
-    let [w, x, y, z] = imu.quat_wxyz.map(|v| v as f64);
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
 }
 
 fn v3(a: [f32; 3]) -> Vector3<f64> {

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::episode::{FigureEpisode, Trace, run_episode_traced};
 use super::gait::{self, GaitReport, LegStance};
-use super::plot::{Panel, Series, save_png};
+use super::plot::{PNG_H, PNG_W, Panel, Series, save_png, write_text};
 use super::protocol::{GRIDS, Protocol, REPEATS, tracking_figure_jobs};
 use super::stride_figure::{self, StrideRow};
 use super::tracking::TrackingRow;
-use super::{Trace, run_episode_traced};
 use crate::config::Config;
 use crate::error::Error;
 use crate::files::write_atomic;
@@ -26,8 +26,6 @@ pub const FOOT_SAMPLE_S: f64 = 0.05;
 pub const FOOT_SPAN_S: f64 = 2.0;
 /// The right rear foot (legs FR, FL, RR, RL).
 pub const FOOT_LEG: usize = 2;
-pub(crate) const PNG_W: u32 = 1500;
-pub(crate) const PNG_H: u32 = 520;
 
 /// Commanded against achieved, per axis.
 #[derive(Clone, Debug, Serialize)]
@@ -58,12 +56,6 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-pub(crate) fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Error> {
-    write_atomic(path, text.as_bytes())?;
-    files.push(path.to_path_buf());
-    Ok(())
-}
-
 /// Random stream of the gait episode.
 const GAIT_STREAM: u64 = 999;
 
@@ -83,9 +75,6 @@ pub fn gait_episode(policy: &Policy, model: &RobotModel) -> (GaitReport, Trace) 
     let report = gait::classify(&tr.contacts, &tr.foot_height_m, &motion).with_rhythm(&rhythm);
     (report, tr)
 }
-
-/// One tracking-figure episode: axis, commanded value, repeat, achieved mean, trace.
-pub(crate) type FigureEpisode = (usize, f32, usize, f64, Trace);
 
 /// Runs the figure episodes of one policy and writes every per-policy file into `out`:
 /// command tracking (Fig. 5), gait verdict and foot trajectory (Figs. 3, 2), stride.

@@ -1,12 +1,24 @@
 //! PNG charts with plotters' bitmap backend and the embedded font ([`crate::font`]), so
 //! no system fonts are needed.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
 use crate::error::Error;
+use crate::files::write_atomic;
 use crate::font::register as register_font;
+
+/// The per-policy figures' page size (px).
+pub(crate) const PNG_W: u32 = 1500;
+pub(crate) const PNG_H: u32 = 520;
+
+/// Writes a figure's text file (CSV, JSON) atomically and lists it in `files`.
+pub(crate) fn write_text(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Error> {
+    write_atomic(path, text.as_bytes())?;
+    files.push(path.to_path_buf());
+    Ok(())
+}
 
 /// One series of a chart: a line (with an optional ± band) or points.
 #[derive(Clone, Debug, Default)]

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::{EpisodeResult, EvalSetup, run_episodes};
+use super::episode::{EpisodeResult, EvalSetup, run_episodes};
 use crate::config::TerrainKind;
 use crate::policy::Policy;
 use crate::robot::RobotModel;

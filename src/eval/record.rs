@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
+use super::episode::{EpisodeResult, run_episode_observed};
 use super::protocol::Protocol;
-use super::{EpisodeResult, run_episode_observed};
 use crate::error::Error;
 use crate::policy::Policy;
 use crate::robot::RobotModel;

@@ -8,10 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::Trace;
-use super::figures::{FigureEpisode, PNG_H, PNG_W, write_text};
+use super::episode::{FigureEpisode, Trace};
 use super::gait::PairAgreement;
-use super::plot::{Panel, Series, save_png};
+use super::plot::{PNG_H, PNG_W, Panel, Series, save_png, write_text};
 use super::protocol::GRID_VX;
 use crate::config::Config;
 use crate::error::Error;

@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::episode::trot_score;
 use super::figures::{gait_episode, read_run};
 use super::gait::{GaitReport, PairAgreement, Verdict};
 use super::plot::{BarSeries, Bars, save_bars_png};
-use super::trot_score;
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::files::write_atomic;

@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use super::episode::run_episode_observed;
 use super::protocol::Protocol;
-use super::run_episode_observed;
 use crate::error::Error;
 use crate::policy::Policy;
 use crate::robot::RobotModel;

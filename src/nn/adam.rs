@@ -1,6 +1,6 @@
 //! Adam (Kingma & Ba) over a fixed list of parameter buffers.
 
-use super::Scalar;
+use super::scalar::Scalar;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adam<T> {

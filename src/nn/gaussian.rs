@@ -1,7 +1,7 @@
 //! A diagonal Gaussian policy head with a learned, state-independent log standard
 //! deviation: π(a|s) = N(μ(s), diag(σ²)), σ = exp(log_std).
 
-use super::Scalar;
+use super::scalar::Scalar;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaussianHead<T> {

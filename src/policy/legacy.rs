@@ -3,8 +3,9 @@
 //! checkpoint was trained on the bundled Mini Cheetah (robot choice came later), so the
 //! spec is derived from its config and that robot.
 
+use super::header::{FORMAT, PolicyHeader};
+use super::spec::RuntimeSpec;
 use super::tensors::TensorReader;
-use super::{FORMAT, PolicyHeader, RuntimeSpec};
 use crate::config::Config;
 use crate::error::Error;
 

@@ -8,7 +8,9 @@
 //! - [`runtime`]: the state carried between periods (rhythm, q̂), observe and apply
 //! - [`tensors`]: the safetensors reading and writing shared with checkpoints
 //! - [`legacy`]: reading the policy out of first-format checkpoints
+//! - [`header`]: the format names and the JSON header of a policy file
 
+pub mod header;
 pub mod legacy;
 pub mod obs;
 pub mod runtime;
@@ -18,20 +20,14 @@ pub mod tensors;
 use std::path::Path;
 
 use faer::Par;
-use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::error::Error;
 use crate::nn::{Activation, Mlp, MlpCache, Normalizer};
+pub use header::{CHECKPOINT_FORMAT, FORMAT, PolicyHeader};
 pub use runtime::PolicyRuntime;
 pub use spec::RuntimeSpec;
 use tensors::{TensorReader, TensorWriter};
-
-/// Format of a policy file.
-pub const FORMAT: &str = "rhyloc-policy-1";
-/// Format of a checkpoint (`ppo::checkpoint`), whose header holds a [`PolicyHeader`] at
-/// `policy`. Named here so that reading a policy never needs the trainer.
-pub const CHECKPOINT_FORMAT: &str = "rhyloc-checkpoint-2";
 
 /// A policy: normaliser, actor and runtime contract, and where it came from.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,25 +56,6 @@ fn short(v: f64) -> String {
 pub struct ActScratch {
     obs_norm: Vec<f32>,
     cache: MlpCache<f32>,
-}
-
-/// A policy's JSON header (in a policy file, and as `policy` in a checkpoint's).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PolicyHeader {
-    pub format: String,
-    pub spec: RuntimeSpec,
-    pub activation: String,
-    pub hidden: Vec<usize>,
-    pub obs_dim: usize,
-    pub act_dim: usize,
-    pub normalizer_eps: f64,
-    pub normalizer_clip: f64,
-    pub normalizer_count: f64,
-    pub iteration: usize,
-    pub env_steps: u64,
-    /// The training run's configuration as TOML.
-    pub config: String,
 }
 
 impl Policy {

@@ -6,6 +6,7 @@
 pub mod frames;
 pub mod recorder;
 pub mod scene;
+pub mod topics;
 
 use nalgebra::{Isometry3, Vector3};
 
@@ -13,30 +14,7 @@ use crate::robot::RobotModel;
 use crate::sim::{RobotState, Terrain};
 use frames::LinkFrames;
 use recorder::Recorder;
-
-/// Topics of the robot's view, declared once: (topic, what it holds).
-pub const TOPICS: [(&str, &str); 5] = [
-    (
-        frames::TOPIC,
-        "foxglove.FrameTransforms: world → trunk → every link (true), world → trunk_estimated",
-    ),
-    (
-        scene::ROBOT_TOPIC,
-        "foxglove.SceneUpdate: the links' collision shapes, locked to their frames",
-    ),
-    (
-        scene::FEET_TOPIC,
-        "foxglove.SceneUpdate: the feet, green in contact, grey in the air",
-    ),
-    (
-        scene::TERRAIN_TOPIC,
-        "foxglove.SceneUpdate: the ground (a plane, or the hills as a triangle mesh)",
-    ),
-    (
-        scene::VELOCITY_TOPIC,
-        "foxglove.SceneUpdate: commanded (blue), true (green), estimated (orange) velocity",
-    ),
-];
+pub use topics::TOPICS;
 
 /// How often the robot's geometry is sent again (s), so that a viewer which seeks into
 /// the middle of a log finds it without reading from the start.

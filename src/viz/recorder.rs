@@ -1,5 +1,5 @@
 //! A recording made with the Foxglove SDK: the robot's view in Foxglove's protobuf
-//! schemas ([`super::TOPICS`]) and a command's own messages as JSON with JSON-schema
+//! schemas ([`super::topics::TOPICS`]) and a command's own messages as JSON with JSON-schema
 //! channels, to an MCAP file, a live Foxglove WebSocket server, or both ([`Sinks`]). A log
 //! is written to `PATH.tmp` and renamed into place by [`Recorder::finish`], so it is
 //! either whole or absent.
@@ -152,7 +152,7 @@ impl Recorder {
         let transforms = context
             .channel_builder(super::frames::TOPIC)
             .build::<FrameTransforms>();
-        let scenes = (super::TOPICS.iter())
+        let scenes = (super::topics::TOPICS.iter())
             .filter(|(topic, _)| *topic != super::frames::TOPIC)
             .map(|(topic, _)| {
                 (
