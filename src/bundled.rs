@@ -60,7 +60,7 @@ pub fn policy() -> Result<Policy, Error> {
 /// The bench-walk task with `--set` overrides: the config, the text it was read from and
 /// the name messages give it.
 pub fn walk_config(sets: &[String]) -> Result<(Config, String, String), Error> {
-    let chain = Chain::resolve(Path::new(WALK_CONFIG_NAME), &read_config)?;
+    let chain = Chain::resolve::<Config>(Path::new(WALK_CONFIG_NAME), &read_config)?;
     let (cfg, text) = Config::resolve(&chain, sets)?;
     Ok((cfg, text, format!("{} (bundled)", chain.label())))
 }

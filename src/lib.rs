@@ -63,6 +63,7 @@ pub mod robot;
 pub mod run_dir;
 pub mod scenario;
 pub mod schedule;
+pub mod settings;
 pub mod sim;
 pub mod stride;
 pub mod sweep;

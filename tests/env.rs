@@ -123,10 +123,11 @@ fn the_configs_compiled_into_the_binary_are_the_files_and_resolve_alike() {
             text, disk,
             "{name}: the binary's copy differs from the file"
         );
-        let bundled = Chain::resolve(std::path::Path::new(name), &rhyloc::bundled::read_config)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let bundled =
+            Chain::resolve::<Config>(std::path::Path::new(name), &rhyloc::bundled::read_config)
+                .unwrap_or_else(|e| panic!("{e}"));
         // Every base a bundled config names is bundled too: both chains read the same files.
-        let on_disk = Chain::resolve(&root.join(name), &read_disk).unwrap();
+        let on_disk = Chain::resolve::<Config>(&root.join(name), &read_disk).unwrap();
         assert_eq!(bundled.links.len(), on_disk.links.len(), "{name}");
         assert_eq!(
             Config::resolve(&bundled, &[]).unwrap().0,

@@ -38,9 +38,7 @@ fn the_bundled_profile_file_gives_the_bundled_robot() {
     assert_eq!(*from_file.profile, RobotProfile::bundled());
     assert_eq!(bundled.q_ref_rad(), robot::q_ref());
     let mut cfg = SimConfig::default();
-    bundled
-        .profile
-        .apply_sim(&mut cfg, &bundled, "bundled")
+    cfg.apply_robot(&bundled.profile, &bundled, "bundled")
         .unwrap();
     assert_eq!(cfg, SimConfig::default());
 }
@@ -92,7 +90,7 @@ fn the_a1_profile_sets_its_pose_gains_and_the_urdf_limits() {
     assert_eq!(&q[0..3], &[-0.1, 0.8, -1.5]);
     assert_eq!(&q[9..12], &[0.1, 1.0, -1.5]);
     let mut cfg = SimConfig::default();
-    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    cfg.apply_robot(&m.profile, &m, "a1").unwrap();
     assert_eq!((cfg.kp, cfg.kd), (40.0, 1.0));
     // Not in the profile: the URDF's <limit effort="33.5" velocity="21">.
     assert_eq!(
@@ -109,7 +107,7 @@ fn the_a1_profile_sets_its_pose_gains_and_the_urdf_limits() {
 fn a1_scenario(terrain: TerrainKind, gait: Gait, push_newtons: f64) -> scenario::Report {
     let m = a1();
     let mut cfg = SimConfig::default();
-    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    cfg.apply_robot(&m.profile, &m, "a1").unwrap();
     let sc = Scenario {
         terrain,
         gait,
@@ -441,7 +439,7 @@ fn urdf_limits_that_differ_by_role_become_per_role_limits() {
     let p = a1_with_calf_efforts(&d, ["44.4"; 4]);
     let m = robot::load(Some(&p), None).unwrap();
     let mut cfg = SimConfig::default();
-    m.profile.apply_sim(&mut cfg, &m, "a1").unwrap();
+    cfg.apply_robot(&m.profile, &m, "a1").unwrap();
     assert_eq!(cfg.torque_limit_nm, PerRole::Roles([33.5, 33.5, 44.4]));
     assert_eq!(cfg.speed_limit_rad_s, PerRole::All(21.0));
     // One leg's calf unlike the others': no per-role value, so the profile must say.
@@ -562,7 +560,7 @@ fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
     let m = robot::load(Some(&asset("assets/robots/mini_cheetah_cs.toml")), None)
         .expect("profile loads");
     let mut cfg = SimConfig::default();
-    m.profile.apply_sim(&mut cfg, &m, "cs").unwrap();
+    cfg.apply_robot(&m.profile, &m, "cs").unwrap();
     let a = rhyloc::sim::actuator::Actuator::from_config(&cfg);
     let cheetah_software = |ratio: f64, w: f64| {
         let (kt, r, v) = (0.05, 0.173, 24.0);
@@ -584,7 +582,7 @@ fn the_cheetah_software_profile_gives_its_torque_speed_curve() {
         }
     }
     let mut c = rhyloc::config::Config::default();
-    m.profile.apply_config(&mut c, &m, None, "cs").unwrap();
+    c.apply_robot(&m.profile, &m, None, "cs").unwrap();
     assert_eq!(c.env.increment_speed_rad_s, Some(25.0));
 }
 
@@ -612,8 +610,7 @@ fn every_shipped_config_loads_with_every_bundled_profile() {
             rhyloc::config::Config::load_with_text(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
         for m in &profiles {
             let mut c = cfg.clone();
-            m.profile
-                .apply_config(&mut c, m, Some(&text), &file)
+            c.apply_robot(&m.profile, m, Some(&text), &file)
                 .unwrap_or_else(|e| panic!("{file} with {}: {e}", m.profile.name));
             c.validate(&file)
                 .unwrap_or_else(|e| panic!("{file} with {}: {e}", m.profile.name));

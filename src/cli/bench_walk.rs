@@ -51,9 +51,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
         None => rhyloc::bundled::walk_config(&set)?,
     };
-    model
-        .profile
-        .apply_config(&mut cfg, &model, Some(&text), &file)?;
+    cfg.apply_robot(&model.profile, &model, Some(&text), &file)?;
     let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;
     report::print(&r, json);
     Ok(())

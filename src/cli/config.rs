@@ -37,12 +37,10 @@ pub struct ShowArgs {
 pub fn run(args: Args) -> Result<(), Error> {
     let Action::Show(a) = args.action;
     let model = load_robot(&a.robot)?;
-    let chain = Chain::resolve(&a.file, &chain::read_disk)?;
+    let chain = Chain::resolve::<Config>(&a.file, &chain::read_disk)?;
     let (mut cfg, text) = Config::resolve(&chain, &a.set)?;
     let file = a.file.display().to_string();
-    model
-        .profile
-        .apply_config(&mut cfg, &model, Some(&text), &file)?;
+    cfg.apply_robot(&model.profile, &model, Some(&text), &file)?;
     let out = toml::to_string(&cfg).map_err(|e| Error::invalid("config", e.to_string()))?;
     println!(
         "# {} resolved (files, base first: {})",

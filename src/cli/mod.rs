@@ -40,7 +40,7 @@ pub fn sim_config(
         solver_iterations,
         ..SimConfig::default()
     };
-    model.profile.apply_sim(&mut cfg, model, &model.source)?;
+    cfg.apply_robot(&model.profile, model, &model.source)?;
     cfg.validate("command line")?;
     Ok(cfg)
 }

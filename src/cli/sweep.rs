@@ -84,9 +84,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     if let Some(r) = &robot {
         let model = rhyloc::robot::load(Some(r), None)?;
         let file = config.display().to_string();
-        model
-            .profile
-            .apply_config(&mut base, &model, Some(&text), &file)?;
+        base.apply_robot(&model.profile, &model, Some(&text), &file)?;
     }
     let spec = rhyloc::sweep::SweepSpec {
         config: base,

@@ -85,9 +85,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             let (config, text) = Config::load_with_overrides(&c, &set)?;
             let mut config = Box::new(config);
             let file = c.display().to_string();
-            model
-                .profile
-                .apply_config(&mut config, &model, Some(&text), &file)?;
+            config.apply_robot(&model.profile, &model, Some(&text), &file)?;
             let last = out.join(rhyloc::run_dir::LAST_CHECKPOINT);
             let total = iterations.unwrap_or(config.ppo.iterations);
             // A sweep job whose checkpoints are gone but whose verdict `eval --sweep` kept.

@@ -6,14 +6,17 @@
 //! lower in the chain replaces the base's whole. A cycle, or a chain deeper than
 //! [`MAX_DEPTH`], is refused with the files named.
 //!
-//! Every file is first read on its own as a [`Config`], so an unknown key or a wrong type
-//! is named with its file and line; the merged result is then checked as a whole, and a
+//! Every file is first read on its own as the settings type `T` (the training
+//! [`Config`](super::Config)), so an unknown key or a wrong type is named with its file and
+//! line; the merged result is then checked as a whole, and a
 //! bad value is named with the file of the chain that set it.
 
 use std::path::{Component, Path, PathBuf};
 
-use super::{Config, from_toml};
+use serde::de::DeserializeOwned;
+
 use crate::error::Error;
+use crate::settings::from_toml;
 
 /// The key that names a file's base.
 pub const BASE_KEY: &str = "base";
@@ -43,8 +46,8 @@ pub struct Chain {
 }
 
 impl Chain {
-    /// `path` and its bases, each read with `read` and checked on its own.
-    pub fn resolve(path: &Path, read: Reader) -> Result<Chain, Error> {
+    /// `path` and its bases, each read with `read` and checked on its own as a `T`.
+    pub fn resolve<T: DeserializeOwned>(path: &Path, read: Reader) -> Result<Chain, Error> {
         let mut links: Vec<Link> = Vec::new();
         let mut seen: Vec<PathBuf> = Vec::new();
         let mut at = normalize(path);
@@ -71,7 +74,7 @@ impl Chain {
                 },
                 None => e,
             })?;
-            let (table, base) = read_link(&text, &name)?;
+            let (table, base) = read_link::<T>(&text, &name)?;
             seen.push(at.clone());
             links.push(Link { name, table });
             match base {
@@ -85,8 +88,8 @@ impl Chain {
 
     /// A chain of one text that is not read from a file: `base =` is refused, since there
     /// is no folder to find the base in.
-    pub fn single(text: &str, name: &str) -> Result<Chain, Error> {
-        let (table, base) = read_link(text, name)?;
+    pub fn single<T: DeserializeOwned>(text: &str, name: &str) -> Result<Chain, Error> {
+        let (table, base) = read_link::<T>(text, name)?;
         if let Some(b) = base {
             return Err(Error::Config {
                 file: name.into(),
@@ -164,8 +167,11 @@ fn sets(table: &toml::Table, parts: &[&str]) -> bool {
 }
 
 /// One file's table without `base`, and its base, after checking the file alone as a
-/// [`Config`] (unknown keys and wrong types, named with their line).
-fn read_link(text: &str, name: &str) -> Result<(toml::Table, Option<String>), Error> {
+/// `T` (unknown keys and wrong types, named with their line).
+fn read_link<T: DeserializeOwned>(
+    text: &str,
+    name: &str,
+) -> Result<(toml::Table, Option<String>), Error> {
     let mut table: toml::Table = from_toml(text, name)?;
     let base = match table.remove(BASE_KEY) {
         None => None,
@@ -177,12 +183,12 @@ fn read_link(text: &str, name: &str) -> Result<(toml::Table, Option<String>), Er
             });
         }
     };
-    from_toml::<Config>(&without_base_line(text, base.is_some()), name)?;
+    from_toml::<T>(&without_base_line(text, base.is_some()), name)?;
     Ok((table, base))
 }
 
 /// `text` with the top-level `base = …` line blanked (line numbers kept), so that the rest
-/// can be read as a [`Config`], which has no such key.
+/// can be read as the settings type, which has no such key.
 fn without_base_line(text: &str, has_base: bool) -> String {
     #[derive(serde::Deserialize)]
     struct BaseOnly {
@@ -230,6 +236,7 @@ fn shown(p: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
     use std::collections::HashMap;
 
     fn reader(files: &[(&str, &str)]) -> impl Fn(&Path) -> Result<String, Error> {
@@ -263,7 +270,7 @@ mod tests {
                 "base = \"../b.toml\"\n[env]\nseed = 9\n[ppo]\nhidden = [32]\n",
             ),
         ]);
-        let chain = Chain::resolve(Path::new("c/d/c.toml"), &read).unwrap();
+        let chain = Chain::resolve::<Config>(Path::new("c/d/c.toml"), &read).unwrap();
         assert_eq!(chain.files(), ["c/a.toml", "c/b.toml", "c/d/c.toml"]);
         let t = chain.merged();
         let env = t["env"].as_table().unwrap();
@@ -290,7 +297,7 @@ mod tests {
             ("a.toml", "base = \"b.toml\"\n"),
             ("b.toml", "base = \"./a.toml\"\n"),
         ]);
-        let e = Chain::resolve(Path::new("a.toml"), &read)
+        let e = Chain::resolve::<Config>(Path::new("a.toml"), &read)
             .unwrap_err()
             .to_string();
         assert_eq!(
@@ -298,7 +305,7 @@ mod tests {
             "a.toml: `base =` makes a cycle: a.toml -> b.toml -> a.toml"
         );
         let own = reader(&[("s.toml", "base = \"s.toml\"\n")]);
-        let e = Chain::resolve(Path::new("s.toml"), &own)
+        let e = Chain::resolve::<Config>(Path::new("s.toml"), &own)
             .unwrap_err()
             .to_string();
         assert!(e.contains("cycle: s.toml -> s.toml"), "{e}");
@@ -313,24 +320,24 @@ mod tests {
             ("d.toml", "base = \"gone.toml\"\n"),
             ("e.toml", "base = 3\n"),
         ]);
-        let e = Chain::resolve(Path::new("b.toml"), &read)
+        let e = Chain::resolve::<Config>(Path::new("b.toml"), &read)
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("a.toml: unknown field `num_envz`"), "{e}");
         assert!(e.ends_with("(line 3)"), "{e}");
-        let e = Chain::resolve(Path::new("c.toml"), &read)
+        let e = Chain::resolve::<Config>(Path::new("c.toml"), &read)
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("c.toml: unknown field `hiden`"), "{e}");
         assert!(e.ends_with("(line 3)"), "{e}");
-        let e = Chain::resolve(Path::new("d.toml"), &read)
+        let e = Chain::resolve::<Config>(Path::new("d.toml"), &read)
             .unwrap_err()
             .to_string();
         assert!(
             e.starts_with("d.toml: its base gone.toml: gone.toml: cannot read config"),
             "{e}"
         );
-        let e = Chain::resolve(Path::new("e.toml"), &read)
+        let e = Chain::resolve::<Config>(Path::new("e.toml"), &read)
             .unwrap_err()
             .to_string();
         assert!(
@@ -341,7 +348,7 @@ mod tests {
 
     #[test]
     fn a_text_not_read_from_a_file_cannot_have_a_base() {
-        let e = Chain::single("base = \"r.toml\"\n", "text").unwrap_err();
+        let e = Chain::single::<Config>("base = \"r.toml\"\n", "text").unwrap_err();
         assert!(
             e.to_string()
                 .contains("needs the config to be read from a file")

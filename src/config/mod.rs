@@ -6,16 +6,19 @@
 use serde::{Deserialize, Serialize};
 
 pub mod chain;
+mod robot;
 
 use chain::Chain;
 
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::nn::Activation;
-use crate::per_role::PerRole;
 use crate::reward::{NUM_TERMS, TERM_NAMES, TERMS};
 use crate::rhythm::InitialPhases;
+use crate::robot::RobotProfile;
 use crate::schedule::Schedule;
+pub use crate::settings::{check_range, from_toml};
+pub use crate::sim::{Engine, SimConfig, TerrainConfig, TerrainKind};
 
 /// PPO hyper-parameters (Table II; rsl_rl's defaults where the paper is silent).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,10 +78,6 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
-fn is_zero_per_role(v: &PerRole<f64>) -> bool {
-    v.values() == [0.0; crate::per_role::NUM_ROLES]
-}
-
 /// Largest |command| a config or schedule may ask for (m/s, rad/s).
 const COMMAND_LIMIT: f64 = 10.0;
 /// Range of an action σ a config or schedule may set (initial or bound).
@@ -111,193 +110,6 @@ impl Default for PpoConfig {
             action_std_max: None,
         }
     }
-}
-
-/// Physics and actuators (docs/spec.md §2–3).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SimConfig {
-    /// Physics time step (s). docs/spec.md §3: 2000 Hz.
-    pub dt_s: f64,
-    /// PD stiffness (N·m/rad).
-    pub kp: f64,
-    /// PD damping (N·m·s/rad).
-    pub kd: f64,
-    /// Peak motor torque (N·m), one value or one per role (ab/ad, hip, knee): at stall, up
-    /// to `rated_speed_rad_s`, and always when braking.
-    pub torque_limit_nm: PerRole<f64>,
-    /// No-load joint speed (rad/s), one value or one per role: the motor's torque in the
-    /// direction of motion reaches zero here.
-    pub speed_limit_rad_s: PerRole<f64>,
-    /// Rated joint speed (rad/s), one value or one per role: the full peak torque is
-    /// available along the motion up to here, then falls on a line to zero at
-    /// `speed_limit_rad_s` (a voltage-limited DC motor). 0: the line starts at stall.
-    #[serde(skip_serializing_if = "is_zero_per_role")]
-    pub rated_speed_rad_s: PerRole<f64>,
-    /// Which step advances the physics: `articulated`, the step built for one articulated
-    /// robot on its ground (rapier's multibody dynamics, parry's contact queries, a contact
-    /// and limit solve for the one body), or `pipeline`, rapier's general pipeline. Both
-    /// compute the same physics (docs/simulator.md, "Step path").
-    pub engine: Engine,
-    /// rapier solver iterations per physics step. 1 is measured to stand, trot and take
-    /// pushes at 2 kHz and costs ~2.5× less than rapier's default of 4 (docs/performance.md).
-    pub solver_iterations: usize,
-    /// Ground-contact stiffness as rapier's spring natural frequency (Hz). rapier's
-    /// contact spring is k = m_eff·(2πf)², so a standing foot sinks as 1/f²: 0.6 mm at
-    /// rapier's default 60 Hz, 0.1 mm at 150 (tests/sim.rs; docs/design.md, "Simulator").
-    pub contact_frequency_hz: f64,
-    /// Ground-contact damping ratio.
-    pub contact_damping_ratio: f64,
-    /// Reflected rotor inertia per joint role (ab/ad, hip, knee) in kg·m², N²·I_rotor:
-    /// Cheetah-Software's rotor (63e-6 kg·m² about its spin axis) times the gear ratio
-    /// squared (6, 6, 9.33). It acts in joint space, on the joint's relative acceleration
-    /// only (MuJoCo's joint `armature`), not on the link's inertia tensor. Real actuators
-    /// have it, and without it the 0.064 kg shank is so light that explicit PD damping
-    /// (Kd·dt/I ≈ 1.3) makes an unloaded knee chatter at the step rate.
-    pub armature_kgm2: [f64; 3],
-    /// Enforce the URDF joint limits in rapier (targets are clamped to them either way).
-    pub joint_limits: bool,
-    /// Also collide thighs and shanks with the ground (off: only trunk and feet collide).
-    pub leg_ground_collision: bool,
-    /// Ground friction coefficient (feet and trunk against the terrain).
-    pub friction: f64,
-    /// Sensor history kept for latency (s); must cover the largest latency used.
-    pub sensor_history_s: f64,
-    /// Gravity's magnitude (m/s², along world −z); 0 for a robot in free fall (tests of the
-    /// joint-space inertia).
-    pub gravity_m_s2: f64,
-    /// Hold the trunk fixed in the world (legged_gym's `fix_base_link`): the legs move in
-    /// the air, for looking at a gait or measuring a leg.
-    pub fix_base: bool,
-    pub terrain: TerrainConfig,
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig {
-            dt_s: 0.0005,
-            kp: 78.0,
-            kd: 2.0,
-            torque_limit_nm: PerRole::All(18.0),
-            speed_limit_rad_s: PerRole::All(10.6),
-            rated_speed_rad_s: PerRole::All(0.0),
-            engine: Engine::Articulated,
-            solver_iterations: 1,
-            contact_frequency_hz: 150.0,
-            contact_damping_ratio: 1.0,
-            armature_kgm2: [0.002268, 0.002268, 0.005484],
-            joint_limits: true,
-            leg_ground_collision: false,
-            friction: 1.0,
-            sensor_history_s: 0.04,
-            gravity_m_s2: crate::sim::GRAVITY_M_S2,
-            fix_base: false,
-            terrain: TerrainConfig::default(),
-        }
-    }
-}
-
-/// The physics step path (`sim.engine`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Engine {
-    /// The step built for one articulated robot (`sim::articulated`).
-    #[default]
-    Articulated,
-    /// rapier's general pipeline (`PhysicsWorld::step`).
-    Pipeline,
-}
-
-impl std::fmt::Display for Engine {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Engine::Articulated => "articulated",
-            Engine::Pipeline => "pipeline",
-        })
-    }
-}
-
-impl std::str::FromStr for Engine {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "articulated" => Ok(Engine::Articulated),
-            "pipeline" => Ok(Engine::Pipeline),
-            _ => Err(format!(
-                "unknown engine '{s}' (allowed: articulated, pipeline)"
-            )),
-        }
-    }
-}
-
-/// Which ground to build.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TerrainKind {
-    Flat,
-    Hills,
-}
-
-impl std::str::FromStr for TerrainKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "flat" => Ok(TerrainKind::Flat),
-            "hills" => Ok(TerrainKind::Hills),
-            _ => Err(format!("unknown terrain '{s}' (allowed: flat, hills)")),
-        }
-    }
-}
-
-/// The hills heightfield (docs/spec.md §3). Height at (x, y) in metres:
-///
-/// h(x, y) = amplitude_m · Σ_{o<octaves} roughness^o · perlin(f_o·x, f_o·y) / Σ_{o<octaves} roughness^o,
-/// with f_o = frequency_per_m · lacunarity^o,
-///
-/// i.e. fractal Perlin noise whose first octave has `frequency_per_m` cycles per metre and
-/// whose octave amplitudes fall by the factor `roughness` (the fractal "roughness", also
-/// called persistence or gain). Perlin noise lies in [−1, 1], so |h| ≤ amplitude_m.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TerrainConfig {
-    pub roughness: f64,
-    pub frequency_per_m: f64,
-    pub amplitude_m: f64,
-    pub octaves: usize,
-    pub lacunarity: f64,
-    /// Side of the square heightfield (m), centred on the origin.
-    pub size_m: f64,
-    /// Grid spacing of the heightfield (m).
-    pub cell_m: f64,
-}
-
-impl Default for TerrainConfig {
-    fn default() -> Self {
-        TerrainConfig {
-            roughness: 0.3,
-            frequency_per_m: 0.1,
-            amplitude_m: 0.05,
-            octaves: 4,
-            lacunarity: 2.0,
-            size_m: 60.0,
-            cell_m: 0.25,
-        }
-    }
-}
-
-/// TOML text of `file` deserialised, or one line naming the file, the line and what is
-/// wrong (an unknown key, a wrong type, bad syntax).
-pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, Error> {
-    toml::from_str(text).map_err(|e| {
-        let at = e
-            .span()
-            .map(|s| format!(" (line {})", text[..s.start].matches('\n').count() + 1))
-            .unwrap_or_default();
-        Error::Config {
-            file: file.into(),
-            msg: format!("{}{at}", e.message().trim()),
-        }
-    })
 }
 
 /// Sets `reward.c` in a config's tables to the paper's values for its `env.mode` (or the
@@ -376,140 +188,6 @@ pub fn apply_override(table: &mut toml::Table, set: &str) -> Result<(), Error> {
     Ok(())
 }
 
-/// Checks `lo <= v <= hi` (and finiteness) for key `key` of `file`.
-pub fn check_range(file: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), Error> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(Error::Config {
-            file: file.into(),
-            msg: format!("{key} = {v} is out of range; allowed {lo} ..= {hi}"),
-        })
-    }
-}
-
-impl SimConfig {
-    /// The torque–speed curve of each role: peak, rated and no-load speed in range, and
-    /// the rated speed below the no-load speed.
-    fn validate_motor(&self, file: &str) -> Result<(), Error> {
-        for r in 0..crate::per_role::NUM_ROLES {
-            let torque = self.torque_limit_nm.role(r);
-            let no_load = self.speed_limit_rad_s.role(r);
-            let rated = self.rated_speed_rad_s.role(r);
-            check_range(
-                file,
-                &self.torque_limit_nm.key("sim.torque_limit_nm", r),
-                torque,
-                0.0,
-                1000.0,
-            )?;
-            check_range(
-                file,
-                &self.speed_limit_rad_s.key("sim.speed_limit_rad_s", r),
-                no_load,
-                0.1,
-                1000.0,
-            )?;
-            check_range(
-                file,
-                &self.rated_speed_rad_s.key("sim.rated_speed_rad_s", r),
-                rated,
-                0.0,
-                1000.0,
-            )?;
-            if rated >= no_load {
-                return Err(Error::Config {
-                    file: file.into(),
-                    msg: format!(
-                        "{} = {rated} must be below {} = {no_load}: the torque falls from \
-                         the rated speed to zero at the no-load speed",
-                        self.rated_speed_rad_s.key("sim.rated_speed_rad_s", r),
-                        self.speed_limit_rad_s.key("sim.speed_limit_rad_s", r)
-                    ),
-                });
-            }
-        }
-        Ok(())
-    }
-
-    /// Range checks; `file` names the source in messages.
-    pub fn validate(&self, file: &str) -> Result<(), Error> {
-        check_range(file, "sim.dt_s", self.dt_s, 1e-5, 0.01)?;
-        check_range(file, "sim.kp", self.kp, 0.0, 1000.0)?;
-        check_range(file, "sim.kd", self.kd, 0.0, 100.0)?;
-        self.validate_motor(file)?;
-        check_range(
-            file,
-            "sim.solver_iterations",
-            self.solver_iterations as f64,
-            1.0,
-            64.0,
-        )?;
-        if self.engine == Engine::Articulated && self.solver_iterations != 1 {
-            return Err(Error::Config {
-                file: file.into(),
-                msg: format!(
-                    "sim.solver_iterations = {} needs sim.engine = \"pipeline\": the articulated step runs one substep",
-                    self.solver_iterations
-                ),
-            });
-        }
-        check_range(
-            file,
-            "sim.contact_frequency_hz",
-            self.contact_frequency_hz,
-            1.0,
-            2000.0,
-        )?;
-        check_range(
-            file,
-            "sim.contact_damping_ratio",
-            self.contact_damping_ratio,
-            0.0,
-            100.0,
-        )?;
-        for (k, a) in self.armature_kgm2.iter().enumerate() {
-            check_range(file, &format!("sim.armature_kgm2[{k}]"), *a, 0.0, 1.0)?;
-        }
-        check_range(file, "sim.friction", self.friction, 0.0, 5.0)?;
-        check_range(file, "sim.gravity_m_s2", self.gravity_m_s2, 0.0, 100.0)?;
-        check_range(
-            file,
-            "sim.sensor_history_s",
-            self.sensor_history_s,
-            0.0,
-            1.0,
-        )?;
-        self.terrain.validate(file)
-    }
-}
-
-impl TerrainConfig {
-    pub fn validate(&self, file: &str) -> Result<(), Error> {
-        check_range(file, "sim.terrain.roughness", self.roughness, 0.0, 1.0)?;
-        check_range(
-            file,
-            "sim.terrain.frequency_per_m",
-            self.frequency_per_m,
-            0.0,
-            100.0,
-        )?;
-        check_range(file, "sim.terrain.amplitude_m", self.amplitude_m, 0.0, 1.0)?;
-        check_range(file, "sim.terrain.octaves", self.octaves as f64, 1.0, 12.0)?;
-        check_range(file, "sim.terrain.lacunarity", self.lacunarity, 1.0, 4.0)?;
-        check_range(file, "sim.terrain.size_m", self.size_m, 1.0, 1000.0)?;
-        check_range(file, "sim.terrain.cell_m", self.cell_m, 0.01, 1.0)?;
-        let n = self.size_m / self.cell_m;
-        check_range(
-            file,
-            "sim.terrain.size_m / sim.terrain.cell_m",
-            n,
-            2.0,
-            4096.0,
-        )
-    }
-}
-
 /// A whole configuration file: `[env]`, `[reward]`, `[curriculum]`, `[ppo]`, `[sim]`, and
 /// `[schedule]` for what changes over the run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -576,8 +254,9 @@ impl Default for EnvConfig {
             f_max_hz: 4.0,
             f_min_hz: 0.0,
             rg_initial_phases: InitialPhases::Uniform,
-            pos_scale_rad: 0.5,
-            increment_speed_rad_s: None,
+            // The bundled robot's action scale, from its profile.
+            pos_scale_rad: RobotProfile::bundled().action.pos_scale_rad,
+            increment_speed_rad_s: RobotProfile::bundled().action.increment_speed_rad_s,
             hills_fraction: 0.5,
             hills_start_spread_m: 5.0,
             command: CommandConfig::default(),
@@ -891,7 +570,7 @@ impl Config {
         path: &std::path::Path,
         sets: &[String],
     ) -> Result<(Config, String), Error> {
-        Config::resolve(&Chain::resolve(path, &chain::read_disk)?, sets)
+        Config::resolve(&Chain::resolve::<Config>(path, &chain::read_disk)?, sets)
     }
 
     /// [`Config::load_with_overrides`] of a text not read from a file (`base =` refused);
@@ -901,7 +580,7 @@ impl Config {
         file: &str,
         sets: &[String],
     ) -> Result<(Config, String), Error> {
-        Config::resolve(&Chain::single(text, file)?, sets)
+        Config::resolve(&Chain::single::<Config>(text, file)?, sets)
     }
 
     /// Parses and checks TOML text; `file` names it in messages.
@@ -1343,6 +1022,7 @@ impl PpoConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::per_role::PerRole;
 
     #[test]
     fn a_per_role_motor_reads_and_a_rated_speed_above_no_load_is_refused() {

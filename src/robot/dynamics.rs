@@ -10,14 +10,16 @@
 
 use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
 
-use super::{Inertial, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel, urdf};
+use super::layout::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS};
+use super::model::{Inertial, Origin, RobotModel};
+use super::urdf;
 
 /// Degrees of freedom of the floating base.
 pub const BASE_DOFS: usize = 6;
 /// Generalised coordinates of the floating-base robot.
 pub const NUM_DOFS: usize = BASE_DOFS + NUM_JOINTS;
 
-fn iso(o: &super::Origin) -> Isometry3<f64> {
+fn iso(o: &Origin) -> Isometry3<f64> {
     Isometry3::from_parts(
         nalgebra::Translation3::new(o.xyz_m[0], o.xyz_m[1], o.xyz_m[2]),
         urdf::rotation(o),

@@ -3,7 +3,8 @@
 
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
-use super::{JOINTS_PER_LEG, NUM_LEGS, RobotModel};
+use super::layout::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS};
+use super::model::RobotModel;
 
 /// Step of the central differences of [`Kinematics::foot_vel_body`] (rad).
 const FD_STEP_RAD: f64 = 1e-6;
@@ -62,7 +63,7 @@ impl Kinematics {
 
 /// Height of the trunk origin over flat ground (m) when the robot stands level in joint
 /// pose `q` (rad) on its lowest foot: −min over feet of (foot centre z − foot radius).
-pub fn standing_height_m(model: &RobotModel, q: &[f64; crate::robot::NUM_JOINTS]) -> f64 {
+pub fn standing_height_m(model: &RobotModel, q: &[f64; NUM_JOINTS]) -> f64 {
     let k = Kinematics::new(model);
     (0..NUM_LEGS)
         .map(|l| {

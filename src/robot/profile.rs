@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, RobotModel};
-use crate::config::{SimConfig, check_range};
+use super::layout::{JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS};
 use crate::error::Error;
 use crate::per_role::PerRole;
+use crate::settings::{check_range, from_toml};
 
 /// Where the bundled profile comes from in the source tree (named in messages).
 pub const BUNDLED_PROFILE_NAME: &str = "assets/robots/mini_cheetah.toml";
@@ -219,7 +219,7 @@ impl RobotProfile {
 
     /// Parses and range-checks profile text; `file` names it in messages.
     pub fn parse(text: &str, file: &str) -> Result<RobotProfile, Error> {
-        let p: RobotProfile = crate::config::from_toml(text, file)?;
+        let p: RobotProfile = from_toml(text, file)?;
         p.validate(file)?;
         Ok(p)
     }
@@ -388,222 +388,6 @@ impl RobotProfile {
         }
     }
 
-    /// Peak torque and no-load speed per role: the profile's, or the URDF's when the four
-    /// legs agree on each role. `file` names the profile in messages.
-    pub fn limits(
-        &self,
-        model: &RobotModel,
-        file: &str,
-    ) -> Result<(PerRole<f64>, PerRole<f64>), Error> {
-        let from_urdf = |what: &str, key: &str, v: &dyn Fn(usize) -> f64| {
-            let vals: Vec<f64> = (0..NUM_JOINTS).map(v).collect();
-            let roles: [f64; JOINTS_PER_LEG] = std::array::from_fn(|r| vals[r]);
-            let usable = (0..NUM_JOINTS).all(|j| {
-                vals[j] == roles[j % JOINTS_PER_LEG] && vals[j] > 0.0 && vals[j].is_finite()
-            });
-            if usable {
-                Ok(PerRole::from_values(roles))
-            } else {
-                let per: Vec<String> = (0..NUM_JOINTS)
-                    .map(|j| format!("{} {}", model.joint(j).name, vals[j]))
-                    .collect();
-                Err(Error::Config {
-                    file: file.into(),
-                    msg: format!(
-                        "actuator.{key} is not given and the URDF's <limit {what}> is not one \
-                         positive value per joint role on all four legs ({}); give it in the \
-                         profile",
-                        per.join(", ")
-                    ),
-                })
-            }
-        };
-        let a = &self.actuator;
-        let torque = match a.torque_limit_nm {
-            Some(t) => t,
-            None => from_urdf("effort", "torque_limit_nm", &|j| model.joint(j).effort_nm)?,
-        };
-        let speed = match a.speed_limit_rad_s {
-            Some(s) => s,
-            None => from_urdf("velocity", "speed_limit_rad_s", &|j| {
-                model.joint(j).velocity_rad_s
-            })?,
-        };
-        let rated = a.rated_speed_rad_s.unwrap_or(PerRole::All(0.0));
-        for r in 0..JOINTS_PER_LEG {
-            if rated.role(r) >= speed.role(r) {
-                return Err(Error::Config {
-                    file: file.into(),
-                    msg: format!(
-                        "actuator.rated_speed_rad_s = {rated} must be below the no-load speed \
-                         {speed} (actuator.speed_limit_rad_s or the URDF's <limit velocity>) \
-                         for every joint role"
-                    ),
-                });
-            }
-        }
-        Ok((torque, speed))
-    }
-
-    /// The simulator settings that belong to the robot, written into `sim`.
-    pub fn apply_sim(
-        &self,
-        sim: &mut SimConfig,
-        model: &RobotModel,
-        file: &str,
-    ) -> Result<(), Error> {
-        let (torque, speed) = self.limits(model, file)?;
-        sim.kp = self.actuator.kp;
-        sim.kd = self.actuator.kd;
-        sim.torque_limit_nm = torque;
-        sim.speed_limit_rad_s = speed;
-        sim.rated_speed_rad_s = self.actuator.rated_speed_rad_s.unwrap_or(PerRole::All(0.0));
-        sim.armature_kgm2 = self.armature_kgm2();
-        Ok(())
-    }
-
-    /// A training config's robot settings (`[sim]` kp, kd, torque_limit_nm,
-    /// speed_limit_rad_s, rated_speed_rad_s, armature_kgm2 and `[env]` pos_scale_rad,
-    /// increment_speed_rad_s) set to the profile's.
-    /// `config_text` is the config file as written (`config_file` names it): a key it sets
-    /// to another value than the profile's is refused, so one number has one home.
-    pub fn apply_config(
-        &self,
-        cfg: &mut crate::config::Config,
-        model: &RobotModel,
-        config_text: Option<&str>,
-        config_file: &str,
-    ) -> Result<(), Error> {
-        let mut want = cfg.clone();
-        self.apply_sim(&mut want.sim, model, &model.source)?;
-        want.env.pos_scale_rad = self.action.pos_scale_rad;
-        want.env.increment_speed_rad_s = self.action.increment_speed_rad_s;
-        if let Some(text) = config_text {
-            let raw: toml::Table = toml::from_str(text).map_err(|e| Error::Config {
-                file: config_file.into(),
-                msg: e.message().trim().to_string(),
-            })?;
-            let s = &want.sim;
-            let arm = s.armature_kgm2.to_vec();
-            let roles = |v: &PerRole<f64>| v.values().to_vec();
-            let robot_keys: [(&str, &str, Vec<f64>, &str); 8] = [
-                ("sim", "kp", vec![s.kp], "actuator.kp"),
-                ("sim", "kd", vec![s.kd], "actuator.kd"),
-                (
-                    "sim",
-                    "torque_limit_nm",
-                    roles(&s.torque_limit_nm),
-                    "actuator.torque_limit_nm",
-                ),
-                (
-                    "sim",
-                    "speed_limit_rad_s",
-                    roles(&s.speed_limit_rad_s),
-                    "actuator.speed_limit_rad_s",
-                ),
-                (
-                    "sim",
-                    "rated_speed_rad_s",
-                    roles(&s.rated_speed_rad_s),
-                    "actuator.rated_speed_rad_s",
-                ),
-                ("sim", "armature_kgm2", arm, "actuator.armature_kgm2"),
-                (
-                    "env",
-                    "pos_scale_rad",
-                    vec![want.env.pos_scale_rad],
-                    "action.pos_scale_rad",
-                ),
-                (
-                    "env",
-                    "increment_speed_rad_s",
-                    vec![want.increment_speed_rad_s()],
-                    "action.increment_speed_rad_s",
-                ),
-            ];
-            for (table, key, value, profile_key) in robot_keys {
-                let Some(v) = raw.get(table).and_then(|t| t.get(key)) else {
-                    continue;
-                };
-                let given: Vec<f64> = match v {
-                    toml::Value::Array(a) => a.iter().filter_map(toml_f64).collect(),
-                    v => toml_f64(v).into_iter().collect(),
-                };
-                // One number for a per-role key stands for all three roles.
-                let given = if given.len() == 1 && value.len() == JOINTS_PER_LEG {
-                    vec![given[0]; JOINTS_PER_LEG]
-                } else {
-                    given
-                };
-                if given != value {
-                    return Err(Error::Config {
-                        file: config_file.into(),
-                        msg: format!(
-                            "{table}.{key} = {v} differs from the robot profile '{}' ({profile_key} \
-                             = {value:?}); the robot's gains and limits belong in its profile: \
-                             remove the key or edit the profile",
-                            self.name
-                        ),
-                    });
-                }
-            }
-        }
-        *cfg = want;
-        Ok(())
-    }
-
-    /// Checks against the loaded URDF: joint names in `[joints]`, the pose inside the
-    /// limits, the standing height (if `check_height`). `file` names the profile in
-    /// messages.
-    pub fn check_model(
-        &self,
-        model: &RobotModel,
-        file: &str,
-        check_height: bool,
-    ) -> Result<(), Error> {
-        let bad = |msg: String| Error::Config {
-            file: file.into(),
-            msg,
-        };
-        let names: Vec<&str> = (0..NUM_JOINTS)
-            .map(|j| model.joint(j).name.as_str())
-            .collect();
-        for key in self.joints.keys() {
-            if !names.contains(&key.as_str()) {
-                return Err(bad(format!(
-                    "joints.{key}: no such leg joint in {} (its leg joints: {})",
-                    model.source,
-                    names.join(", ")
-                )));
-            }
-        }
-        let q = self.q_ref_rad();
-        for j in 0..NUM_JOINTS {
-            let jt = model.joint(j);
-            if !(q[j] > jt.lower_rad && q[j] < jt.upper_rad) {
-                return Err(bad(format!(
-                    "pose: {} ({} {}) = {} rad lies outside the joint's limits [{}, {}]",
-                    jt.name,
-                    LEG_NAMES[j / JOINTS_PER_LEG],
-                    JOINT_ROLES[j % JOINTS_PER_LEG],
-                    q[j],
-                    jt.lower_rad,
-                    jt.upper_rad
-                )));
-            }
-        }
-        if let Some(h) = self.base_height_m.filter(|_| check_height) {
-            let fk = super::kinematics::standing_height_m(model, &q);
-            if (fk - h).abs() > BASE_HEIGHT_TOL_M {
-                return Err(bad(format!(
-                    "base_height_m = {h} m, but the URDF's kinematics at the pose put the trunk \
-                     {fk:.3} m over the ground (a knee bent the wrong way, or another pose?)"
-                )));
-            }
-        }
-        self.limits(model, file).map(|_| ())
-    }
-
     /// A stable 64-bit fingerprint (FNV-1a) of the profile and the robot files' bytes.
     pub fn fingerprint(&self, robot_bytes: &[&[u8]]) -> u64 {
         let mut h = Fnv::new();
@@ -613,14 +397,6 @@ impl RobotProfile {
             h.write(b);
         }
         h.0
-    }
-}
-
-fn toml_f64(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
     }
 }
 
@@ -644,24 +420,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_bundled_profile_is_the_simulators_default() {
-        let p = RobotProfile::bundled();
-        let d = SimConfig::default();
-        assert_eq!(p.q_ref_rad(), super::super::q_ref());
-        assert_eq!(p.actuator.kp, d.kp);
-        assert_eq!(p.actuator.kd, d.kd);
-        assert_eq!(p.actuator.torque_limit_nm, Some(d.torque_limit_nm));
-        assert_eq!(p.actuator.speed_limit_rad_s, Some(d.speed_limit_rad_s));
-        assert_eq!(p.actuator.rated_speed_rad_s, None);
-        assert_eq!(d.rated_speed_rad_s, PerRole::All(0.0));
-        assert_eq!(p.armature_kgm2(), d.armature_kgm2);
-        assert_eq!(
-            p.action.pos_scale_rad,
-            crate::config::EnvConfig::default().pos_scale_rad
-        );
-    }
-
-    #[test]
     fn a_profile_round_trips_through_toml() {
         let mut p = RobotProfile::bundled();
         p.pose.rr = Some([0.1, -0.9, 1.7]);
@@ -680,63 +438,6 @@ mod tests {
         let q = back.q_ref_rad();
         assert_eq!(&q[6..9], &[0.1, -0.9, 1.7]);
         assert!((back.armature_kgm2()[2] - 63e-6 * 9.33 * 9.33).abs() < 1e-15);
-    }
-
-    #[test]
-    fn a_training_config_takes_the_profiles_motor_and_refuses_another() {
-        let model = crate::robot::bundled().unwrap();
-        // The bundled robot with Cheetah-Software's motor and the paper's Eq. 3 speed.
-        let text = BUNDLED_PROFILE
-            .replace(
-                "torque_limit_nm = 18.0",
-                "torque_limit_nm = [18.0, 18.0, 28.0]",
-            )
-            .replace(
-                "speed_limit_rad_s = 10.6",
-                "speed_limit_rad_s = [40.0, 40.0, 25.7]\nrated_speed_rad_s = [28.5, 28.5, 18.3]",
-            )
-            .replace(
-                "pos_scale_rad = 0.5",
-                "pos_scale_rad = 0.5\nincrement_speed_rad_s = 10.6",
-            );
-        let p = RobotProfile::parse(&text, "cs.toml").unwrap();
-        let apply = |p: &RobotProfile, config: &str| {
-            let mut cfg = crate::config::Config::default();
-            p.apply_config(&mut cfg, &model, Some(config), "c.toml")
-                .map(|()| cfg)
-                .map_err(|e| e.to_string())
-        };
-        let cfg = apply(&p, "").unwrap();
-        assert_eq!(cfg.sim.torque_limit_nm, PerRole::Roles([18.0, 18.0, 28.0]));
-        assert_eq!(cfg.sim.rated_speed_rad_s.role(2), 18.3);
-        assert_eq!(cfg.increment_speed_rad_s(), 10.6);
-        let spec = crate::policy::RuntimeSpec::new(&cfg, &model);
-        assert!((spec.joints.dq_max_rad - 0.106).abs() < 1e-7);
-        assert_eq!(spec.actuator.speed_limit_rad_s.role(0), 40.0);
-        // The same values written in the config pass; others are refused by key.
-        apply(&p, "[sim]\ntorque_limit_nm = [18.0, 18.0, 28.0]\n").unwrap();
-        apply(&p, "[env]\nincrement_speed_rad_s = 10.6\n").unwrap();
-        for (config, key) in [
-            ("[sim]\ntorque_limit_nm = 18.0\n", "sim.torque_limit_nm"),
-            ("[sim]\nrated_speed_rad_s = 0.0\n", "sim.rated_speed_rad_s"),
-            (
-                "[env]\nincrement_speed_rad_s = 5.0\n",
-                "env.increment_speed_rad_s",
-            ),
-        ] {
-            let e = apply(&p, config).unwrap_err();
-            assert!(
-                e.contains(key) && e.contains("differs from the robot profile"),
-                "{e}"
-            );
-        }
-        // For the bundled profile one number stands for all three roles, and Eq. 3 takes
-        // its 10.6 rad/s.
-        let bundled = RobotProfile::bundled();
-        apply(&bundled, "[sim]\ntorque_limit_nm = 18\n").unwrap();
-        let cfg = apply(&bundled, "[env]\nincrement_speed_rad_s = 10.6\n").unwrap();
-        assert_eq!(cfg.env.increment_speed_rad_s, None);
-        assert_eq!(cfg.increment_speed_rad_s(), 10.6);
     }
 
     #[test]

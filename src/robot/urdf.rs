@@ -14,10 +14,10 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+use super::layout::NUM_LEGS;
+use super::mesh;
+use super::model::{Body, Collider, Foot, Inertial, Joint, Leg, Origin, RobotModel, Shape};
 use super::profile::{CollisionSpec, FeetSpec, LimitSpec, RobotProfile};
-use super::{
-    Body, Collider, Foot, Inertial, Joint, Leg, NUM_LEGS, Origin, RobotModel, Shape, mesh,
-};
 use crate::error::Error;
 
 /// What a robot profile adds to a URDF when it is loaded.
@@ -653,7 +653,7 @@ impl<'a> Builder<'a> {
                 return Err(self.err(format!(
                     "two legs at the {} corner (joint '{}' at x = {x}, y = {y}); expected one leg \
                      per corner, front x > 0, right y < 0",
-                    super::LEG_NAMES[slot],
+                    super::layout::LEG_NAMES[slot],
                     abad.name
                 )));
             }
@@ -737,5 +737,5 @@ fn norm(v: [f64; 3]) -> f64 {
 
 /// Rotation of an [`Origin`] as a quaternion.
 pub fn rotation(o: &Origin) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_euler_angles(o.rpy_rad[0], o.rpy_rad[1], o.rpy_rad[2])
+    o.rotation()
 }

@@ -42,7 +42,7 @@ fn is_zero_speed(v: &PerRole<f32>) -> bool {
 
 impl Actuator {
     /// The actuators `[sim]` describes.
-    pub fn from_config(cfg: &crate::config::SimConfig) -> Self {
+    pub fn from_config(cfg: &super::config::SimConfig) -> Self {
         let f32s = |v: &PerRole<f64>| v.map(|x| x as f32);
         Actuator {
             kp: cfg.kp as f32,

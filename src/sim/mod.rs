@@ -31,22 +31,21 @@
 
 pub mod actuator;
 pub mod articulated;
+pub mod config;
 pub mod parallel;
 pub mod sensors;
 pub mod terrain;
 
 use rapier3d::prelude::*;
 
-use crate::config::{Engine, SimConfig};
 use crate::robot::{self, JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
 pub use actuator::{Actuator, MotorGains};
+pub use config::{Engine, GRAVITY_M_S2, SimConfig};
 /// The math types of the simulator's readouts (glam, f32).
 pub use rapier3d::prelude::{Rotation, Vector};
 pub use sensors::{SensorFrame, SensorHistory};
-pub use terrain::Terrain;
+pub use terrain::{Terrain, TerrainConfig, TerrainKind};
 
-/// Standard gravity (m/s²), the default of `SimConfig::gravity_m_s2`; world z is up.
-pub const GRAVITY_M_S2: f64 = 9.81;
 /// Height of the lowest foot above the ground when a robot is placed at rest (m): just
 /// clear, so an episode starts without an impact.
 pub const RESET_CLEARANCE_M: f32 = 0.001;

@@ -13,7 +13,91 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::parry::utils::Array2;
 use rapier3d::prelude::*;
 
-use crate::config::{TerrainConfig, TerrainKind};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+use crate::settings::check_range;
+
+/// Which ground to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TerrainKind {
+    Flat,
+    Hills,
+}
+
+impl std::str::FromStr for TerrainKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "flat" => Ok(TerrainKind::Flat),
+            "hills" => Ok(TerrainKind::Hills),
+            _ => Err(format!("unknown terrain '{s}' (allowed: flat, hills)")),
+        }
+    }
+}
+
+/// The hills heightfield (docs/spec.md §3). Height at (x, y) in metres:
+///
+/// h(x, y) = amplitude_m · Σ_{o<octaves} roughness^o · perlin(f_o·x, f_o·y) / Σ_{o<octaves} roughness^o,
+/// with f_o = frequency_per_m · lacunarity^o,
+///
+/// i.e. fractal Perlin noise whose first octave has `frequency_per_m` cycles per metre and
+/// whose octave amplitudes fall by the factor `roughness` (the fractal "roughness", also
+/// called persistence or gain). Perlin noise lies in [−1, 1], so |h| ≤ amplitude_m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TerrainConfig {
+    pub roughness: f64,
+    pub frequency_per_m: f64,
+    pub amplitude_m: f64,
+    pub octaves: usize,
+    pub lacunarity: f64,
+    /// Side of the square heightfield (m), centred on the origin.
+    pub size_m: f64,
+    /// Grid spacing of the heightfield (m).
+    pub cell_m: f64,
+}
+
+impl Default for TerrainConfig {
+    fn default() -> Self {
+        TerrainConfig {
+            roughness: 0.3,
+            frequency_per_m: 0.1,
+            amplitude_m: 0.05,
+            octaves: 4,
+            lacunarity: 2.0,
+            size_m: 60.0,
+            cell_m: 0.25,
+        }
+    }
+}
+
+impl TerrainConfig {
+    pub fn validate(&self, file: &str) -> Result<(), Error> {
+        check_range(file, "sim.terrain.roughness", self.roughness, 0.0, 1.0)?;
+        check_range(
+            file,
+            "sim.terrain.frequency_per_m",
+            self.frequency_per_m,
+            0.0,
+            100.0,
+        )?;
+        check_range(file, "sim.terrain.amplitude_m", self.amplitude_m, 0.0, 1.0)?;
+        check_range(file, "sim.terrain.octaves", self.octaves as f64, 1.0, 12.0)?;
+        check_range(file, "sim.terrain.lacunarity", self.lacunarity, 1.0, 4.0)?;
+        check_range(file, "sim.terrain.size_m", self.size_m, 1.0, 1000.0)?;
+        check_range(file, "sim.terrain.cell_m", self.cell_m, 0.01, 1.0)?;
+        let n = self.size_m / self.cell_m;
+        check_range(
+            file,
+            "sim.terrain.size_m / sim.terrain.cell_m",
+            n,
+            2.0,
+            4096.0,
+        )
+    }
+}
 
 /// The ground of one world.
 #[derive(Clone, Debug, Default)]
