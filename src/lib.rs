@@ -54,6 +54,7 @@ pub mod files;
 pub mod font;
 pub mod nn;
 pub mod per_role;
+pub mod plot;
 pub mod policy;
 pub mod ppo;
 pub mod report;

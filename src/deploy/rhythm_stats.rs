@@ -9,7 +9,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::eval::plot::{Panel, Series, save_png};
+use crate::plot::{Panel, Series, save_png};
 use crate::rhythm::Rhythm;
 use crate::robot::{LEG_NAMES, NUM_LEGS};
 use crate::stride::StrideSums;

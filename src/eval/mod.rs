@@ -6,7 +6,6 @@
 pub mod episode;
 pub mod figures;
 pub mod gait;
-pub mod plot;
 pub mod protocol;
 pub mod record;
 pub mod stride_figure;

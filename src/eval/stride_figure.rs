@@ -10,10 +10,10 @@ use serde::Serialize;
 
 use super::episode::{FigureEpisode, Trace};
 use super::gait::PairAgreement;
-use super::plot::{PNG_H, PNG_W, Panel, Series, save_png, write_text};
 use super::protocol::GRID_VX;
 use crate::config::Config;
 use crate::error::Error;
+use crate::plot::{PNG_H, PNG_W, Panel, Series, save_png, write_text};
 use crate::stride::{StrideMeasures, StrideSums};
 
 /// One row of stride.csv: a commanded forward speed.
