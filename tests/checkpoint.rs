@@ -106,7 +106,7 @@ fn a_header_that_disagrees_with_its_config_or_names_an_unknown_activation_is_ref
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("ppo.activation = \"elx\": allowed \"elu\", \"tanh\""),
+        e.contains("unknown variant `elx`, expected `elu` or `tanh`") && e.contains("(line "),
         "{e}"
     );
 }

@@ -382,7 +382,11 @@ fn a_policy_header_that_disagrees_with_its_tensors_or_config_is_refused() {
     let e = Policy::from_bytes(&unknown, "p.safetensors")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("activation 'relu6' is not one of"), "{e}");
+    assert!(
+        e.starts_with("p.safetensors")
+            && e.contains("unknown variant `relu6`, expected `elu` or `tanh`"),
+        "{e}"
+    );
     let odd = common::rewrite_header(&bytes, |h| h["format"] = "rhyloc-policy-9".into());
     let e = Policy::from_bytes(&odd, "p.safetensors")
         .unwrap_err()

@@ -46,7 +46,7 @@ pub struct PpoConfig {
     pub reward_scale: f64,
     pub hidden: Vec<usize>,
     /// "elu" or "tanh".
-    pub activation: String,
+    pub activation: Activation,
     pub init_std: f64,
     /// Initial std of the 4 RG-frequency outputs when it should differ from `init_std`
     /// (RG modes only): σ = 1 on o is ±2 Hz of frequency noise at f_max 4 Hz, which
@@ -102,7 +102,7 @@ impl Default for PpoConfig {
             lambda: 0.95,
             reward_scale: 1.0,
             hidden: vec![256, 256],
-            activation: "elu".into(),
+            activation: Activation::Elu,
             init_std: 1.0,
             init_std_rg: None,
             mirror_loss_coef: 0.0,
@@ -1002,16 +1002,6 @@ impl PpoConfig {
                 msg: format!(
                     "ppo.hidden = {:?}: one or more layer sizes in 1 ..= 8192",
                     p.hidden
-                ),
-            });
-        }
-        if Activation::from_name(&p.activation).is_none() {
-            return Err(Error::Config {
-                file: file.into(),
-                msg: format!(
-                    "ppo.activation = {:?}: allowed {}",
-                    p.activation,
-                    Activation::allowed_names()
                 ),
             });
         }

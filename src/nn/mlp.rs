@@ -11,8 +11,9 @@ use rand::Rng;
 
 use super::scalar::Scalar;
 
-/// Hidden-layer nonlinearity.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Hidden-layer nonlinearity, spelt in configs and policy files by [`Activation::name`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Activation {
     Elu,
     Tanh,
@@ -51,20 +52,6 @@ impl Activation {
             Activation::Elu => "elu",
             Activation::Tanh => "tanh",
         }
-    }
-
-    /// The activation called `name`, or `None` for a name that is not one of [`Activation::ALL`].
-    pub fn from_name(name: &str) -> Option<Activation> {
-        Self::ALL.into_iter().find(|a| a.name() == name)
-    }
-
-    /// The allowed names, quoted and comma-separated, for error messages.
-    pub fn allowed_names() -> String {
-        Self::ALL
-            .iter()
-            .map(|a| format!("{:?}", a.name()))
-            .collect::<Vec<_>>()
-            .join(", ")
     }
 }
 

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::spec::RuntimeSpec;
+use crate::nn::Activation;
 
 /// Format of a policy file.
 pub const FORMAT: &str = "rhyloc-policy-1";
@@ -16,7 +17,7 @@ pub const CHECKPOINT_FORMAT: &str = "rhyloc-checkpoint-2";
 pub struct PolicyHeader {
     pub format: String,
     pub spec: RuntimeSpec,
-    pub activation: String,
+    pub activation: Activation,
     pub hidden: Vec<usize>,
     pub obs_dim: usize,
     pub act_dim: usize,

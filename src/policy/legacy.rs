@@ -13,7 +13,7 @@ pub const CHECKPOINT_FORMAT_V1: &str = "rhyloc-checkpoint-1";
 
 #[derive(serde::Deserialize)]
 struct V1Header {
-    activation: String,
+    activation: crate::nn::Activation,
     obs_dim: usize,
     act_dim: usize,
     config: String,

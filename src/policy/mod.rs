@@ -23,7 +23,7 @@ use faer::Par;
 
 use crate::config::Config;
 use crate::error::Error;
-use crate::nn::{Activation, Mlp, MlpCache, Normalizer};
+use crate::nn::{Mlp, MlpCache, Normalizer};
 pub use header::{CHECKPOINT_FORMAT, FORMAT, PolicyHeader};
 pub use runtime::PolicyRuntime;
 pub use spec::RuntimeSpec;
@@ -80,7 +80,7 @@ impl Policy {
         Ok(PolicyHeader {
             format: FORMAT.into(),
             spec: self.spec.clone(),
-            activation: self.actor.activation.name().into(),
+            activation: self.actor.activation,
             hidden: self.actor.sizes()[1..self.actor.layers.len()].to_vec(),
             obs_dim: self.obs_dim(),
             act_dim: self.act_dim(),
@@ -180,19 +180,13 @@ impl Policy {
     /// The policy described by `h`, its tensors read from `r` and checked against it.
     pub fn from_header(h: PolicyHeader, r: &mut TensorReader) -> Result<Policy, Error> {
         let config = Config::parse(&h.config, &format!("{} (stored config)", r.file))?;
-        let activation = Activation::from_name(&h.activation).ok_or_else(|| {
-            r.error(format!(
-                "activation '{}' is not one of {}",
-                h.activation,
-                Activation::allowed_names()
-            ))
-        })?;
+        let activation = h.activation;
         let mode = h.spec.mode();
         // The header's description of the network must agree with itself and the config.
         let described = (mode, activation.name(), h.obs_dim, h.act_dim, &h.hidden);
         let derived = (
             config.env.mode,
-            config.ppo.activation.as_str(),
+            config.ppo.activation.name(),
             mode.obs_dim(),
             mode.act_dim(),
             &config.ppo.hidden,

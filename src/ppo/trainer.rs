@@ -19,7 +19,7 @@ use crate::env::vec_env::VecEnv;
 use crate::error::Error;
 use crate::eval::tracking::{self, Tracking, TrackingRow};
 use crate::files::write_atomic;
-use crate::nn::{Activation, Adam};
+use crate::nn::Adam;
 use crate::policy::{Policy, RuntimeSpec};
 use crate::reward::{NUM_TERMS, TERM_NAMES};
 use crate::robot::RobotModel;
@@ -102,8 +102,7 @@ fn fresh(mut cfg: Config, seed: Option<u64>) -> (Config, ActorCritic, Adam<f32>,
     }
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.env.seed);
     rng.set_stream(TRAINER_STREAM);
-    let activation = Activation::from_name(&cfg.ppo.activation)
-        .expect("Config::validate refuses unknown ppo.activation names");
+    let activation = cfg.ppo.activation;
     let mode = cfg.env.mode;
     let mut ac = ActorCritic::new(
         mode.obs_dim(),
@@ -892,6 +891,7 @@ pub fn check_finite(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nn::Activation;
     use rand::SeedableRng;
 
     #[test]
