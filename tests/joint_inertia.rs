@@ -102,7 +102,7 @@ fn one_joint_swings_at_the_frequency_of_its_link_inertia_plus_armature() {
     );
     // Hip with the knee held at q_ref: the thigh, and the shank placed by the knee joint.
     let hip_axis = v3(leg.joints[1].axis);
-    let knee_rot = robot::urdf::rotation(&leg.joints[2].origin)
+    let knee_rot = leg.joints[2].origin.rotation()
         * UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(knee_axis), q_ref[2]);
     let i_hip = about_axis(
         &[

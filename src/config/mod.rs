@@ -244,6 +244,7 @@ pub struct EnvConfig {
 
 impl Default for EnvConfig {
     fn default() -> Self {
+        let action = RobotProfile::bundled().action;
         EnvConfig {
             mode: ActionMode::RhyInc,
             num_envs: 1024,
@@ -255,8 +256,8 @@ impl Default for EnvConfig {
             f_min_hz: 0.0,
             rg_initial_phases: InitialPhases::Uniform,
             // The bundled robot's action scale, from its profile.
-            pos_scale_rad: RobotProfile::bundled().action.pos_scale_rad,
-            increment_speed_rad_s: RobotProfile::bundled().action.increment_speed_rad_s,
+            pos_scale_rad: action.pos_scale_rad,
+            increment_speed_rad_s: action.increment_speed_rad_s,
             hills_fraction: 0.5,
             hills_start_spread_m: 5.0,
             command: CommandConfig::default(),

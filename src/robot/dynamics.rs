@@ -11,20 +11,12 @@
 use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
 
 use super::layout::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS};
-use super::model::{Inertial, Origin, RobotModel};
-use super::urdf;
+use super::model::{Inertial, RobotModel};
 
 /// Degrees of freedom of the floating base.
 pub const BASE_DOFS: usize = 6;
 /// Generalised coordinates of the floating-base robot.
 pub const NUM_DOFS: usize = BASE_DOFS + NUM_JOINTS;
-
-fn iso(o: &Origin) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        nalgebra::Translation3::new(o.xyz_m[0], o.xyz_m[1], o.xyz_m[2]),
-        urdf::rotation(o),
-    )
-}
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
@@ -78,7 +70,7 @@ pub fn mass_matrix(
         for k in 0..JOINTS_PER_LEG {
             let j = l * JOINTS_PER_LEG + k;
             let joint = &leg.joints[k];
-            pose *= iso(&joint.origin);
+            pose *= joint.origin.isometry();
             let axis_local = Unit::new_normalize(Vector3::from(joint.axis));
             let axis = pose.rotation * axis_local.into_inner();
             chain.push((Point3::from(pose.translation.vector), axis, BASE_DOFS + j));

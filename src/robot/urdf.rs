@@ -734,8 +734,3 @@ impl<'a> Builder<'a> {
 fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
-
-/// Rotation of an [`Origin`] as a quaternion.
-pub fn rotation(o: &Origin) -> UnitQuaternion<f64> {
-    o.rotation()
-}

@@ -346,7 +346,7 @@ fn v3(a: [f64; 3]) -> Vector {
 }
 
 fn pose_of(o: &robot::Origin) -> Pose {
-    let q = robot::urdf::rotation(o);
+    let q = o.rotation();
     let r = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize();
     Pose::from_parts(v3(o.xyz_m), r)
 }

@@ -69,12 +69,12 @@ fn pose_at(p: [f64; 3], r: UnitQuaternion<f64>) -> Option<Pose> {
 }
 
 fn pose(o: &Origin) -> Option<Pose> {
-    pose_at(o.xyz_m, crate::robot::urdf::rotation(o))
+    pose_at(o.xyz_m, o.rotation())
 }
 
 /// A pose `dz` along the shape frame's z axis from `o` (a capsule's end caps).
 fn offset_z(o: &Origin, dz: f64) -> Option<Pose> {
-    let r = crate::robot::urdf::rotation(o);
+    let r = o.rotation();
     let p = nalgebra::Vector3::from(o.xyz_m) + r * nalgebra::Vector3::new(0.0, 0.0, dz);
     pose_at(p.into(), r)
 }
