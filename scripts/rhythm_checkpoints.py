@@ -7,8 +7,11 @@ metrics.csv RG-output columns at those iterations.
         [--rhyloc target/release/rhyloc] [--robot PROFILE]
 
 Figures go to RUN_DIR/rhythm/iter_N/ (skipped when already there); the table is printed as
-markdown.
+markdown, then a second one from each gait.json (the 10 s episode at 1 m/s that gives the
+bar's trot score): per-leg duty, the fore legs' mean duty less the hind legs', and the
+diagonal and lateral pair agreement whose difference is the trot score.
 """
+import json
 import argparse
 import csv
 import os
@@ -33,6 +36,7 @@ def main():
     print("| iteration | env steps | RG out μ / σ / bound (rollout) | speed | footfall Hz | RG Hz "
           "(stance / swing) | bound share | td per cycle | agreement | pattern | duty |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    done = []
     for it in a.iterations:
         ck = os.path.join(a.run, "checkpoints", f"iter_{it:06d}.safetensors")
         if not os.path.exists(ck):
@@ -44,6 +48,7 @@ def main():
             if a.robot:
                 cmd += ["--robot", a.robot]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        done.append((it, out))
         rows = {float(r["commanded_vx"]): r for r in csv.DictReader(open(os.path.join(out, "stride.csv")))}
         m = metrics.get(it, {})
         steps = f"{int(m['env_steps']) / 1e6:.2f} M" if m else ""
@@ -58,6 +63,23 @@ def main():
                   f"{f('rg_frequency_hz')} ({f('rg_frequency_stance_hz')} / {f('rg_frequency_swing_hz')}) | "
                   f"{f('rg_bound_share')} | {f('touchdowns_per_rg_cycle')} | {f('rg_agreement')} | "
                   f"{r['pattern']} | {f('duty_factor')} |")
+
+    print()
+    print_duty(done)
+
+
+def print_duty(done):
+    """Per-leg duty and pair agreement at 1 m/s (gait.json) for each (iteration, folder)."""
+    print("| iteration | duty FR / FL / RR / RL | fore − hind | diagonal | lateral | trot score | pattern |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for it, out in done:
+        g = json.load(open(os.path.join(out, "gait.json")))
+        d = {leg["leg"]: leg["duty_factor"] for leg in g["legs"]}
+        gap = (d["FR"] + d["FL"] - d["RR"] - d["RL"]) / 2
+        pairs = g["pairs"]
+        trot = max(0.0, min(1.0, pairs["diagonal"] - pairs["lateral"]))
+        print(f"| {it} | {d['FR']:.2f} / {d['FL']:.2f} / {d['RR']:.2f} / {d['RL']:.2f} | {gap:+.2f} | "
+              f"{pairs['diagonal']:.2f} | {pairs['lateral']:.2f} | {trot:.2f} | {g['pattern']} |")
 
 
 if __name__ == "__main__":

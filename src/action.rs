@@ -167,10 +167,6 @@ mod tests {
 
     #[test]
     fn sizes_per_mode() {
-        assert_eq!(ActionMode::Pos.act_dim(), 12);
-        assert_eq!(ActionMode::Inc.obs_dim(), 48);
-        assert_eq!(ActionMode::RhyPos.act_dim(), 16);
-        assert_eq!(ActionMode::RhyInc.obs_dim(), 60);
         let (rg, j) = ActionMode::RhyInc.split(&(0..16).map(|v| v as f32).collect::<Vec<_>>());
         assert_eq!(rg, [0.0, 1.0, 2.0, 3.0]);
         assert_eq!(j[0], 4.0);

@@ -188,6 +188,7 @@ pub fn run(
         iterations: Some(usize::MAX / 2),
         seed: Some(seed),
         progress: false,
+        evaluate: crate::eval::tracking::evaluate,
     };
     let mut evals: Vec<WalkEval> = Vec::new();
     let mut next_eval = EVAL_EVERY_S;

@@ -87,7 +87,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(cli) {
+    match run(cli).map_err(cli::with_flag_names) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("rhyloc: error: {e}");

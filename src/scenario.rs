@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{SimConfig, TerrainKind};
 use crate::error::Error;
@@ -11,7 +11,7 @@ use crate::robot::{JOINTS_PER_LEG, NUM_JOINTS, NUM_LEGS, RobotModel};
 use crate::sim::{RESET_CLEARANCE_M, RobotState, Sim, Terrain};
 
 /// Joint targets to follow.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Gait {
     /// Hold q_ref.
@@ -27,14 +27,7 @@ pub enum Gait {
 impl std::str::FromStr for Gait {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "stand" => Ok(Gait::Stand),
-            "balance" => Ok(Gait::Balance),
-            "trot" => Ok(Gait::Trot),
-            _ => Err(format!(
-                "unknown gait '{s}' (allowed: stand, balance, trot)"
-            )),
-        }
+        crate::settings::from_name("gait", s)
     }
 }
 
@@ -79,19 +72,19 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), Error> {
         if !(self.seconds.is_finite() && self.seconds > 0.0 && self.seconds <= 3600.0) {
             return Err(Error::invalid(
-                "--seconds",
+                "seconds",
                 format!("must be in (0, 3600], got {}", self.seconds),
             ));
         }
         if !(self.push_newtons.is_finite() && self.push_newtons.abs() <= 1000.0) {
             return Err(Error::invalid(
-                "--push-newtons",
+                "push_newtons",
                 format!("must be in [-1000, 1000], got {}", self.push_newtons),
             ));
         }
         if !(self.drop_height_m.is_finite() && (0.0..=5.0).contains(&self.drop_height_m)) {
             return Err(Error::invalid(
-                "--drop-height",
+                "drop_height_m",
                 format!("must be in [0, 5] m, got {}", self.drop_height_m),
             ));
         }

@@ -29,3 +29,11 @@ pub fn check_range(file: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<()
         })
     }
 }
+
+/// The variant of the serde enum `T` spelled `name` as on disk (`"flat"`, `"trot"`), for a
+/// `FromStr`: one spelling, the serde one, and an error that lists the others.
+pub fn from_name<T: serde::de::DeserializeOwned>(what: &str, name: &str) -> Result<T, String> {
+    use serde::de::IntoDeserializer;
+    T::deserialize(name.into_deserializer())
+        .map_err(|e: serde::de::value::Error| format!("{what}: {e}"))
+}

@@ -119,7 +119,7 @@ pub struct Manifest {
 
 /// Parses `A..B` (inclusive, as the shell's `{A..B}`) or `A,B,C`.
 pub fn parse_seeds(text: &str) -> Result<Vec<u64>, Error> {
-    let bad = |m: String| Error::invalid("--seeds", m);
+    let bad = |m: String| Error::invalid("seeds", m);
     let num = |s: &str| {
         s.trim()
             .parse::<u64>()
@@ -155,7 +155,7 @@ pub fn parse_terms(text: &str) -> Result<Vec<usize>, Error> {
         .map(|s| match s.trim().parse::<usize>() {
             Ok(t) if (1..=NUM_TERMS).contains(&t) => Ok(t),
             _ => Err(Error::invalid(
-                "--terms",
+                "terms",
                 format!("{s:?} is not a reward term number in 1..={NUM_TERMS}"),
             )),
         })
@@ -169,7 +169,7 @@ pub fn parse_modes(text: &str) -> Result<Vec<ActionMode>, Error> {
         .map(|s| {
             ActionMode::from_name(s.trim()).ok_or_else(|| {
                 Error::invalid(
-                    "--modes",
+                    "modes",
                     format!("{s:?} is not a mode (pos, inc, rhy_pos, rhy_inc)"),
                 )
             })
@@ -190,25 +190,25 @@ fn shell_quote(s: &str) -> String {
 /// Every job of `spec` with its config, without touching the disk.
 pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
     if spec.seeds.is_empty() {
-        return Err(Error::invalid("--seeds", "no seeds"));
+        return Err(Error::invalid("seeds", "no seeds"));
     }
     if !(spec.weight_noise.is_finite() && (0.0..1.0).contains(&spec.weight_noise)) {
         return Err(Error::invalid(
-            "--reward-weight-noise",
+            "weight_noise",
             format!("must be in [0, 1), got {}", spec.weight_noise),
         ));
     }
     if spec.variants == 0 {
-        return Err(Error::invalid("--variants", "must be at least 1"));
+        return Err(Error::invalid("variants", "must be at least 1"));
     }
     if spec.variants > 1 && spec.weight_noise == 0.0 {
         return Err(Error::invalid(
-            "--variants",
-            "more than one variant per seed needs --reward-weight-noise (they would be identical)",
+            "variants",
+            "more than one variant per seed needs a weight noise above 0 (they would be identical)",
         ));
     }
     if spec.weight_noise > 0.0 && spec.terms.is_empty() {
-        return Err(Error::invalid("--terms", "no terms to put the noise on"));
+        return Err(Error::invalid("terms", "no terms to put the noise on"));
     }
     let modes = if spec.modes.is_empty() {
         vec![spec.config.env.mode]
@@ -315,7 +315,7 @@ pub fn write(spec: &SweepSpec) -> Result<Manifest, Error> {
         };
         if plain(&old) != plain(&manifest) {
             return Err(Error::invalid(
-                "--out",
+                "out",
                 format!(
                     "{} holds another sweep (its sweep.json plans other jobs); give a new folder to start a new one",
                     spec.out.display()
@@ -550,7 +550,7 @@ mod tests {
         assert_eq!(parse_seeds("4..4").unwrap(), vec![4]);
         for bad in ["9..0", "a..3", "1,1", "-1", ""] {
             let e = parse_seeds(bad).unwrap_err().to_string();
-            assert!(e.starts_with("--seeds:"), "{bad}: {e}");
+            assert!(e.starts_with("seeds:"), "{bad}: {e}");
         }
     }
 
@@ -642,11 +642,11 @@ mod tests {
     fn bad_sweeps_are_refused_with_the_flag_named() {
         let mut s = spec();
         s.variants = 2;
-        assert!(plan(&s).unwrap_err().to_string().starts_with("--variants:"));
+        assert!(plan(&s).unwrap_err().to_string().starts_with("variants:"));
         let mut s = spec();
         s.weight_noise = 1.5;
         let e = plan(&s).unwrap_err().to_string();
-        assert!(e.starts_with("--reward-weight-noise:"), "{e}");
+        assert!(e.starts_with("weight_noise:"), "{e}");
         assert!(
             parse_terms("6,16")
                 .unwrap_err()

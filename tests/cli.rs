@@ -103,7 +103,10 @@ fn a_urdf_missing_a_leg_joint_is_named() {
 
 #[test]
 fn an_unknown_terrain_is_refused() {
-    fails_with(&["sim", "--terrain", "moon"], "unknown terrain 'moon'");
+    fails_with(
+        &["sim", "--terrain", "moon"],
+        "terrain: unknown variant `moon`, expected `flat` or `hills`",
+    );
 }
 
 /// tensorflow.Event and Summary as event.proto declares them (written here, not taken
@@ -370,7 +373,7 @@ fn train_refuses_bad_input_in_one_line() {
             "--set",
             "env.num_env=64",
         ],
-        "configs/quick.toml (base configs/rhy_inc.toml) with --set env.num_env=64: unknown field `num_env`",
+        "configs/quick.toml (base configs/rhy_inc.toml) with the overrides env.num_env=64: unknown field `num_env`",
     );
     fails_with(
         &["train", "--config", "configs/quick.toml", "--set", "ppo"],
@@ -1807,7 +1810,7 @@ fn train_init_starts_a_new_run_from_a_checkpoints_networks() {
             "--out",
             tuned.to_str().unwrap(),
         ],
-        "--init: the checkpoint's env.mode is RhyInc, the config asks for Pos",
+        "initialised from it: the checkpoint's env.mode is RhyInc, the config asks for Pos",
     );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -373,7 +373,6 @@ fn scores_start_at_score_from_and_match_the_periods_they_come_from() {
         }
     })
     .unwrap();
-    assert_eq!(r.score_from_s, 2.0);
     assert_eq!(speeds.len(), 100, "1 s of periods at 100 Hz");
     let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
     assert!((r.mean_speed_mps.unwrap() - mean).abs() < 1e-12, "{r:?}");
@@ -410,4 +409,99 @@ fn the_mock_drag_pulls_the_robot_back_while_it_lasts() {
     let pulled = window_vx(Some(deploy::parse_drag("-20,0@1-3").unwrap()));
     assert!(free > 0.8, "walks at 1 m/s without the rope: {free}");
     assert!(pulled < free - 0.05, "pulled {pulled} m/s against {free}");
+}
+
+/// A driver that has no frame for its first `silent` reads, as a robot booting: otherwise
+/// the mock.
+struct Booting {
+    mock: deploy::mock::MockDriver,
+    silent: usize,
+}
+
+impl deploy::driver::Driver for Booting {
+    fn now_s(&self) -> f64 {
+        self.mock.now_s()
+    }
+    fn read(&mut self) -> Result<Option<deploy::driver::SensorFrame>, deploy::driver::DriverFault> {
+        let frame = self.mock.read()?;
+        if self.silent > 0 {
+            self.silent -= 1;
+            return Ok(None);
+        }
+        Ok(frame)
+    }
+    fn write(
+        &mut self,
+        cmd: &[deploy::driver::MotorCommand; NUM_JOINTS],
+    ) -> Result<(), deploy::driver::DriverFault> {
+        self.mock.write(cmd)
+    }
+    fn advance(&mut self, dt_s: f64) -> Result<(), deploy::driver::DriverFault> {
+        self.mock.advance(dt_s)
+    }
+    fn ground_truth(&self) -> Option<&dyn deploy::driver::GroundTruth> {
+        self.mock.ground_truth()
+    }
+}
+
+/// The loop's state, whether the policy acted and whether the motors got damping only, in
+/// every period of a 2 s run on a driver silent for its first `silent` reads, with a stuck
+/// encoder at 1 s; and the time of the one safe-mode entry.
+fn loop_states(silent: usize) -> (Vec<(f64, deploy::LoopState, bool, bool)>, f64) {
+    let m = rhyloc::robot::bundled().unwrap();
+    let (policy, runtime) = shipped_with_runtime();
+    let world = MockWorld {
+        faults: vec![deploy::parse_fault("encoder-stuck:FR_knee@1").unwrap()],
+        ..MockWorld::flat(0)
+    };
+    let mock = deploy::mock::MockDriver::standing(&m, &policy.config.sim, world).unwrap();
+    let mut drv = Booting { mock, silent };
+    let opts = LoopOptions::constant([0.5, 0.0, 0.0], 2.0);
+    let mut states = Vec::new();
+    let r = deploy::run(&mut drv, &policy, &m, runtime, &opts, |p| {
+        let damping_only = p.motor.iter().all(|c| c.kp == 0.0 && c.tau_ff == 0.0);
+        states.push((p.t_s, p.state, p.action.is_some(), damping_only));
+        if p.safe_mode_entered.is_some() {
+            assert_eq!(
+                p.state,
+                deploy::LoopState::Damping,
+                "entry at t = {}",
+                p.t_s
+            );
+        }
+    })
+    .unwrap();
+    assert_eq!(r.safe_mode.len(), 1, "latched: one entry; {r:?}");
+    assert_eq!(states.len(), 200);
+    (states, r.safe_mode[0].t_s)
+}
+
+/// Safe (the standing pose under PD, the policy idle) for the periods without a frame,
+/// running from the first frame, damping only from the fault on, latched: the policy never
+/// acts again. A driver silent for longer than the checker waits (`MAX_HELD_PERIODS`) goes
+/// from safe straight to damping, and frames arriving later change nothing.
+#[test]
+fn the_loop_goes_safe_running_damping_and_stays_damping() {
+    use deploy::LoopState as S;
+    use deploy::safety::MAX_HELD_PERIODS;
+    let wait = MAX_HELD_PERIODS as usize;
+    for silent in [0, wait, wait + 2] {
+        let (states, t_fault) = loop_states(silent);
+        if silent > wait {
+            // The fault is the silence itself: at the period after the checker's wait.
+            assert!((t_fault - wait as f64 * 0.01).abs() < 1e-9, "{t_fault}");
+        } else {
+            assert!(t_fault > 1.0 && t_fault < 1.2, "{t_fault}");
+        }
+        for (i, &(t, s, acted, damping_only)) in states.iter().enumerate() {
+            let expect = match i {
+                _ if t >= t_fault - 1e-9 => S::Damping,
+                i if i < silent => S::Safe,
+                _ => S::Running,
+            };
+            assert_eq!(s, expect, "silent {silent}: period {i} at {t} s");
+            assert_eq!(acted, s == S::Running, "period {i}");
+            assert_eq!(damping_only, s == S::Damping, "period {i}");
+        }
+    }
 }

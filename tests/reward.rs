@@ -2,7 +2,7 @@
 //! (docs/spec.md §4) for one constructed state.
 
 use rapier3d::math::Vector;
-use rhyloc::config::RewardConfig;
+use rhyloc::config::{CurriculumConfig, RewardConfig};
 use rhyloc::env::reward_params;
 use rhyloc::reward::{self, NUM_TERMS, RewardInput, TERM_NAMES};
 
@@ -57,7 +57,7 @@ fn every_term_matches_the_hand_computed_value() {
         c: [1.0, 1.2, 1.3, 7.5],
         ..RewardConfig::default()
     };
-    let p = reward_params(&cfg);
+    let p = reward_params(&cfg, &CurriculumConfig::default());
     let mut action = vec![0.0f32; 16];
     let mut prev = vec![0.0f32; 16];
     action[0] = 0.3;
@@ -91,7 +91,7 @@ fn every_term_matches_the_hand_computed_value() {
 
 #[test]
 fn without_the_rg_terms_14_and_15_are_off() {
-    let p = reward_params(&RewardConfig::default());
+    let p = reward_params(&RewardConfig::default(), &CurriculumConfig::default());
     let a = vec![0.0f32; 12];
     let t = reward::terms(&p, &input(&a, &a, false), 1.0);
     assert_eq!((t[13], t[14]), (0.0, 0.0));
@@ -103,7 +103,7 @@ fn weights_come_from_config_and_curriculum_spares_terms_1_to_3() {
     let mut cfg = RewardConfig::default();
     cfg.weights.set("forward_velocity", 10.0);
     cfg.weights.set("foot_stance", 0.0);
-    let p = reward_params(&cfg);
+    let p = reward_params(&cfg, &CurriculumConfig::default());
     let a = vec![0.0f32; 16];
     let full = reward::terms(&p, &input(&a, &a, true), 1.0);
     let zero_kc = reward::terms(&p, &input(&a, &a, true), 0.0);
@@ -123,23 +123,35 @@ fn a_zero_command_gives_finite_coefficients() {
     assert_eq!(reward::command_coef(-0.5, 0.2), 2.0);
 }
 
+/// The index the tracking gate reads is the term that answers the forward-speed error
+/// alone: of two states that differ only in v_x, it is the one term that differs, and it
+/// is term 1's hand-computed value at zero error.
 #[test]
-fn the_gate_reads_term_1_forward_velocity() {
-    use rhyloc::reward::{FORWARD_VELOCITY, TERMS};
-    assert_eq!(TERMS[FORWARD_VELOCITY].name, "forward_velocity");
+fn the_gate_reads_the_term_that_answers_forward_speed() {
+    use rhyloc::reward::FORWARD_VELOCITY;
+    let p = reward_params(&RewardConfig::default(), &CurriculumConfig::default());
+    let a = vec![0.0f32; 16];
+    let slow = input(&a, &a, true);
+    let tracked = RewardInput {
+        lin_vel_body: Vector::new(1.25, 0.1, 0.05),
+        ..input(&a, &a, true)
+    };
+    let (t0, t1) = (
+        reward::terms(&p, &slow, 1.0),
+        reward::terms(&p, &tracked, 1.0),
+    );
+    let changed: Vec<usize> = (0..NUM_TERMS).filter(|&i| t0[i] != t1[i]).collect();
+    assert_eq!(changed, [FORWARD_VELOCITY]);
+    close(t1[FORWARD_VELOCITY], 2.0, "term 1 at zero error");
 }
 
 #[test]
 fn an_exempt_term_keeps_its_full_weight_at_k_c_zero() {
-    use rhyloc::config::CurriculumConfig;
     let curriculum = CurriculumConfig {
         exempt: vec!["rg_phase".into(), "foot_clear".into()],
         ..CurriculumConfig::default()
     };
-    let p = reward::RewardParams {
-        scaled_by_k_c: rhyloc::env::scaled_by_k_c(&curriculum),
-        ..reward_params(&RewardConfig::default())
-    };
+    let p = reward_params(&RewardConfig::default(), &curriculum);
     let a = vec![0.0f32; 16];
     let t = reward::terms(&p, &input(&a, &a, true), 0.0);
     // The state of the hand-computed test: swing FL above the threshold (term 8, 0.7 · c1 1),

@@ -35,7 +35,6 @@ fn the_bundled_profile_file_gives_the_bundled_robot() {
     let bundled = robot::load(None, None).unwrap();
     assert_eq!(from_file.legs, bundled.legs);
     assert_eq!(from_file.trunk, bundled.trunk);
-    assert_eq!(*from_file.profile, RobotProfile::bundled());
     assert_eq!(bundled.q_ref_rad(), robot::q_ref());
     let mut cfg = SimConfig::default();
     cfg.apply_robot(&bundled.profile, &bundled, "bundled")

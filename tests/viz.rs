@@ -250,10 +250,7 @@ fn the_live_server_speaks_foxglove_websocket_to_a_client() {
         live: Some(format!("127.0.0.1:{port}")),
     };
     let e = Recorder::open(&taken, &[]).err().unwrap().to_string();
-    assert_eq!(
-        e,
-        format!("--live: 127.0.0.1:{port}: the address is in use")
-    );
+    assert_eq!(e, format!("live: 127.0.0.1:{port}: the address is in use"));
 
     let mut req = format!("ws://127.0.0.1:{port}")
         .into_client_request()

@@ -61,3 +61,68 @@ pub fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Resu
         ))
     }
 }
+
+/// The library names what a bad value is by its own field (`seeds`, `weight_noise`,
+/// `state_source truth`); this is the one table from those names to the flags that set
+/// them. A name ending in a space is followed by the value given.
+const FLAG_OF_FIELD: &[(&str, &str)] = &[
+    ("seeds", "--seeds"),
+    ("modes", "--modes"),
+    ("terms", "--terms"),
+    ("weight_noise", "--reward-weight-noise"),
+    ("variants", "--variants"),
+    ("out", "--out"),
+    ("policy", "--policy"),
+    ("plot", "--plot"),
+    ("teleop", "--teleop"),
+    ("live", "--live"),
+    ("video", "--video"),
+    ("sweep", "--sweep"),
+    ("seconds", "--seconds"),
+    ("push_newtons", "--push-newtons"),
+    ("drop_height_m", "--drop-height"),
+    ("override ", "--set "),
+    ("fault ", "--fault "),
+    ("drag ", "--drag "),
+    ("command ", "--command "),
+    ("state_source ", "--estimator "),
+];
+
+/// `e` as the command line reports it: a library error about one of its fields names the
+/// flag that set the field ([`FLAG_OF_FIELD`]); every other error is unchanged.
+pub fn with_flag_names(e: Error) -> Error {
+    let Error::Invalid { what, msg } = e else {
+        return e;
+    };
+    let renamed = FLAG_OF_FIELD
+        .iter()
+        .find_map(|(field, flag)| match field.strip_suffix(' ') {
+            Some(_) => what
+                .strip_prefix(field)
+                .map(|value| format!("{flag}{value}")),
+            None => (what == *field).then(|| flag.to_string()),
+        });
+    Error::invalid(renamed.unwrap_or(what), msg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn library_fields_become_flags_and_other_names_pass() {
+        let shown = |what: &str| with_flag_names(Error::invalid(what, "m")).to_string();
+        assert_eq!(shown("weight_noise"), "--reward-weight-noise: m");
+        assert_eq!(shown("drag -20,0@5"), "--drag -20,0@5: m");
+        assert_eq!(shown("state_source truth"), "--estimator truth: m");
+        // Only a whole name, or a name and its value, is a field.
+        assert_eq!(shown("policy config"), "policy config: m");
+        assert_eq!(shown("dragging"), "dragging: m");
+        assert_eq!(shown("driver"), "driver: m");
+        let io = Error::Config {
+            file: "a.toml".into(),
+            msg: "seeds".into(),
+        };
+        assert_eq!(with_flag_names(io).to_string(), "a.toml: seeds");
+    }
+}

@@ -134,6 +134,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         iterations,
         seed,
         progress: !quiet,
+        evaluate: rhyloc::eval::tracking::evaluate,
     };
     let budget_s = minutes.map_or(f64::INFINITY, |m| m * 60.0);
     let mut curve = (eval_every > 0.0).then(|| CurveWriter::new(&opts.out_dir, eval_every * 60.0));

@@ -25,10 +25,7 @@ impl Config {
         want.env.pos_scale_rad = profile.action.pos_scale_rad;
         want.env.increment_speed_rad_s = profile.action.increment_speed_rad_s;
         if let Some(text) = config_text {
-            let raw: toml::Table = toml::from_str(text).map_err(|e| Error::Config {
-                file: config_file.into(),
-                msg: e.message().trim().to_string(),
-            })?;
+            let raw: toml::Table = crate::settings::from_toml(text, config_file)?;
             let s = &want.sim;
             let arm = s.armature_kgm2.to_vec();
             let roles = |v: &PerRole<f64>| v.values().to_vec();

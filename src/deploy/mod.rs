@@ -3,6 +3,7 @@
 //! - [`driver`]: the trait a robot implements, its messages, optional ground truth
 //! - [`mock`]: the rapier robot behind that trait, with noise, bias, latency and faults
 //! - [`safety`]: checks on every frame; any fault latches a damping safe mode
+//! - [`state`]: the loop's states (safe, running, damping, stopped) and their transitions
 //! - [`estimator`]: the linear Kalman filter with RG-phase contacts
 //! - [`log`]: the MCAP log
 //! - [`period`]: what one control period did, the estimate acted on, a safe-mode entry
@@ -21,6 +22,7 @@ pub mod parse;
 pub mod period;
 pub mod rhythm_stats;
 pub mod safety;
+pub mod state;
 pub mod teleop;
 
 use std::path::PathBuf;
@@ -47,6 +49,7 @@ pub use period::{Estimate, Period, SafeModeEvent};
 use rhythm_stats::RhythmStats;
 pub use rhythm_stats::{RhythmReport, RhythmShare};
 use safety::Safety;
+pub use state::{LoopEvent, LoopState};
 
 /// Speeds, estimator errors and the rhythm are scored from this time on (s) unless
 /// `LoopOptions::score_from_s` says otherwise: after the start-up transient.
@@ -170,7 +173,7 @@ pub fn simulate(
     model: &RobotModel,
 ) -> Result<DeploySummary, Error> {
     if let Some(why) = policy.spec.mismatch(model) {
-        return Err(Error::invalid("--policy", format!("{name}: {why}")));
+        return Err(Error::invalid("policy", format!("{name}: {why}")));
     }
     let mut drv = MockDriver::standing(model, &policy.config.sim, world.clone())?;
     let runtime = PolicyRuntime::new(&policy.spec, &mut ChaCha8Rng::seed_from_u64(seed));
@@ -191,8 +194,8 @@ pub fn simulate(
         }
     })
     .map_err(|e| match e {
-        Error::Invalid { what, msg } if what == "--policy" => {
-            Error::invalid("--policy", format!("{name}: {msg}"))
+        Error::Invalid { what, msg } if what == "policy" => {
+            Error::invalid("policy", format!("{name}: {msg}"))
         }
         other => other,
     })?;
@@ -400,16 +403,16 @@ fn check_loop_options(
 ) -> Result<(), Error> {
     if !spec.mode().has_rg() && !opts.no_rg_contacts {
         return Err(Error::invalid(
-            "--policy",
+            "policy",
             format!(
-                "mode {} has no rhythm generator, so no RG contacts: add --no-rg-contacts",
+                "mode {} has no rhythm generator, so no RG contacts: run without them (no_rg_contacts)",
                 spec.mode().name()
             ),
         ));
     }
     if !spec.mode().has_rg() && opts.plot.is_some() {
         return Err(Error::invalid(
-            "--plot",
+            "plot",
             format!(
                 "mode {} has no rhythm generator to plot",
                 spec.mode().name()
@@ -418,7 +421,7 @@ fn check_loop_options(
     }
     if opts.state_source == StateSource::Truth && !has_ground_truth {
         return Err(Error::invalid(
-            "--estimator truth",
+            "state_source truth",
             "this driver has no ground truth (only a simulated robot has)",
         ));
     }
@@ -452,6 +455,7 @@ pub fn run<D: Driver>(
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
     let mut safe: Vec<SafeModeEvent> = Vec::new();
+    let mut state = LoopState::Safe;
     let mut score = Score::new(spec, opts);
     let mut notices = Vec::new();
     let periods = (opts.duration_s / dt).round() as usize;
@@ -471,18 +475,17 @@ pub fn run<D: Driver>(
         notices.clear();
         let read = drv.read();
         let safe_before = safe.len();
-        if let Some(reason) = safety.check(t, read, &mut notices)
-            && safe.is_empty()
-        {
-            enter_safe_mode(&mut safe, t, reason);
+        if let Some(reason) = safety.check(t, read, &mut notices) {
+            fault(&mut state, &mut safe, t, reason);
         }
         let truth = drv.ground_truth().map(|g| g.state());
         let Some((f, imu)) = safety.latest() else {
             // Nothing to act on yet: hold the pose.
-            let cmds = if safe.is_empty() {
-                pd_commands(runtime.q_hat(), spec)
-            } else {
+            state = state.next(LoopEvent::NotSensed);
+            let cmds = if state.is_damping() {
                 safe_commands(safe_kd)
+            } else {
+                pd_commands(runtime.q_hat(), spec)
             };
             drv.write(&cmds).map_err(driver_err)?;
             on_period(&Period {
@@ -496,6 +499,7 @@ pub fn run<D: Driver>(
                 truth: truth.as_ref(),
                 notices: &notices,
                 safe_mode_entered: safe.get(safe_before),
+                state,
             });
             drv.advance(dt).map_err(driver_err)?;
             continue;
@@ -510,9 +514,10 @@ pub fn run<D: Driver>(
             pos_world: est.kalman.position_world(),
             vel_body_no_rg: v_no_rg_body,
         };
-        // Act, unless in safe mode.
+        state = state.next(LoopEvent::Sensed);
+        // Act, unless damping.
         let mut acted = false;
-        let cmds = if safe.is_empty() {
+        let cmds = if state.policy_acts() {
             let s = match drv.ground_truth().filter(|_| truth_source) {
                 Some(g) => true_obs_state(g, &f)?,
                 None => estimated_obs_state(&f, &imu, &v_est_body),
@@ -524,14 +529,19 @@ pub fn run<D: Driver>(
                 acted = true;
                 pd_commands(runtime.apply(spec, &action), spec)
             } else {
-                enter_safe_mode(&mut safe, t, "policy output is not finite".into());
+                fault(
+                    &mut state,
+                    &mut safe,
+                    t,
+                    "policy output is not finite".into(),
+                );
                 safe_commands(safe_kd)
             }
         } else {
             safe_commands(safe_kd)
         };
         drv.write(&cmds).map_err(driver_err)?;
-        score.record(t, truth.as_ref(), &estimate, &runtime, safe.is_empty());
+        score.record(t, truth.as_ref(), &estimate, &runtime, !state.is_damping());
         on_period(&Period {
             t_s: t,
             command,
@@ -543,6 +553,7 @@ pub fn run<D: Driver>(
             truth: truth.as_ref(),
             notices: &notices,
             safe_mode_entered: safe.get(safe_before),
+            state,
         });
         drv.advance(dt).map_err(driver_err)?;
         if opts.realtime {
@@ -552,6 +563,8 @@ pub fn run<D: Driver>(
             }
         }
     }
+    state = state.next(LoopEvent::End);
+    debug_assert_eq!(state, LoopState::Stopped);
     let truth_end = drv.ground_truth().map(|g| (g.state(), g.latency_s()));
     if let (Some(p), Some(r)) = (&opts.plot, &score.rhythm) {
         r.save_plot(p)?;
@@ -566,9 +579,14 @@ pub fn run<D: Driver>(
     }))
 }
 
-fn enter_safe_mode(safe: &mut Vec<SafeModeEvent>, t_s: f64, reason: String) {
-    eprintln!("rhyloc deploy: t = {t_s:.2} s: safe mode: {reason}");
-    safe.push(SafeModeEvent { t_s, reason });
+/// A fault at `t_s`: the first one latches the damping state and is recorded in `log`
+/// with its reason; later ones change nothing.
+fn fault(state: &mut LoopState, log: &mut Vec<SafeModeEvent>, t_s: f64, reason: String) {
+    if !state.is_damping() {
+        eprintln!("rhyloc deploy: t = {t_s:.2} s: safe mode: {reason}");
+        log.push(SafeModeEvent { t_s, reason });
+    }
+    *state = state.next(LoopEvent::Fault);
 }
 
 /// What the policy sees from the estimate: the filter's velocity, the gyro, gravity from
@@ -593,7 +611,7 @@ fn estimated_obs_state(f: &SensorFrame, imu: &ImuSample, v_est_body: &Vector3<f6
 fn true_obs_state(g: &dyn driver::GroundTruth, f: &SensorFrame) -> Result<ObsState, Error> {
     let s = g.sensed_at(f.stamp_s).ok_or_else(|| {
         Error::invalid(
-            "--estimator truth",
+            "state_source truth",
             format!(
                 "the driver has no true state at the frame's time {:.4} s",
                 f.stamp_s

@@ -17,7 +17,7 @@ pub struct TimedCommand {
 /// Parses `--fault` values: `imu-drop:P`, `encoder-stuck:JOINT[@T]` (JOINT an index 0–11 or
 /// a name like FR_knee), `latency-spike:MS[@T]` (for 1 s from T, default 5 s).
 pub fn parse_fault(s: &str) -> Result<Fault, Error> {
-    let bad = |m: String| Error::invalid(format!("--fault {s}"), m);
+    let bad = |m: String| Error::invalid(format!("fault {s}"), m);
     let (kind, arg) = s.split_once(':').ok_or_else(|| {
         bad("expected KIND:VALUE (imu-drop:P, encoder-stuck:JOINT, latency-spike:MS)".into())
     })?;
@@ -98,7 +98,7 @@ pub fn joint_index(name: &str) -> Option<usize> {
 pub fn parse_drag(s: &str) -> Result<Drag, Error> {
     let bad = || {
         Error::invalid(
-            format!("--drag {s}"),
+            format!("drag {s}"),
             "expected FX,FY@T0-T1 (newtons, seconds)",
         )
     };
@@ -113,7 +113,7 @@ pub fn parse_drag(s: &str) -> Result<Drag, Error> {
         p(t1).ok_or_else(bad)?,
     );
     if t1 <= t0 || t0 < 0.0 {
-        return Err(Error::invalid(format!("--drag {s}"), "needs 0 ≤ T0 < T1"));
+        return Err(Error::invalid(format!("drag {s}"), "needs 0 ≤ T0 < T1"));
     }
     Ok(Drag {
         force_world_n: [fx, fy],
@@ -130,14 +130,14 @@ pub fn parse_command(s: &str) -> Result<[f32; 3], Error> {
         .collect::<Result<_, _>>()
         .map_err(|_| {
             Error::invalid(
-                format!("--command {s}"),
+                format!("command {s}"),
                 "expected vx,vy,wz (m/s, m/s, rad/s)",
             )
         })?;
     match v[..] {
         [a, b, c] if v.iter().all(|x| x.is_finite()) => Ok([a, b, c]),
         _ => Err(Error::invalid(
-            format!("--command {s}"),
+            format!("command {s}"),
             "expected three numbers vx,vy,wz",
         )),
     }

@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::driver::{ImuSample, MotorCommand, SensorFrame};
 use super::safety::Notice;
+use super::state::LoopState;
 use crate::policy::PolicyRuntime;
 use crate::robot::NUM_JOINTS;
 
@@ -33,6 +34,8 @@ pub struct Period<'a> {
     /// What the checks noticed this period, and the safe-mode entry if it began now.
     pub notices: &'a [Notice],
     pub safe_mode_entered: Option<&'a SafeModeEvent>,
+    /// The loop's state after this period.
+    pub state: LoopState,
 }
 
 /// The Kalman filter's estimate in one period.

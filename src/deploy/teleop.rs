@@ -129,7 +129,7 @@ pub fn spawn(
     ranges: [[f32; 2]; 3],
 ) -> Result<std::thread::JoinHandle<()>, crate::Error> {
     let raw = RawMode::enter().map_err(|e| {
-        crate::Error::invalid("--teleop", format!("needs a terminal for the keys ({e})"))
+        crate::Error::invalid("teleop", format!("needs a terminal for the keys ({e})"))
     })?;
     Ok(std::thread::spawn(move || {
         let _raw = raw;

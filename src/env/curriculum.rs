@@ -49,15 +49,20 @@ mod tests {
 
     #[test]
     fn rises_to_one_as_the_paper_says() {
-        let mut c = Curriculum::new(&CurriculumConfig::default());
-        assert_eq!(c.k_c, 0.3);
+        let cfg = CurriculumConfig {
+            k_c0: 0.2,
+            k_d: 0.99,
+            ..CurriculumConfig::default()
+        };
+        let mut c = Curriculum::new(&cfg);
+        assert_eq!(c.k_c, 0.2);
         c.advance();
-        assert!((c.k_c - 0.3f64.powf(0.997)).abs() < 1e-15);
-        for _ in 0..2999 {
+        assert!((c.k_c - 0.2f64.powf(0.99)).abs() < 1e-15);
+        for _ in 0..999 {
             c.advance();
         }
-        // After 3000 iterations: 0.3^(0.997^3000) ≈ 0.99985.
-        assert!((c.k_c - 0.3f64.powf(0.997f64.powi(3000))).abs() < 1e-9);
+        // After 1000 iterations k_c ← k_c^k_d gives 0.2^(0.99^1000) ≈ 0.99993.
+        assert!((c.k_c - 0.2f64.powf(0.99f64.powi(1000))).abs() < 1e-9);
         assert!(c.k_c > 0.999 && c.k_c < 1.0);
     }
 

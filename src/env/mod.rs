@@ -55,10 +55,7 @@ impl EnvParams {
         EnvParams {
             mode: e.mode,
             spec: RuntimeSpec::new(cfg, model),
-            reward: RewardParams {
-                scaled_by_k_c: scaled_by_k_c(&cfg.curriculum),
-                ..reward_params(&cfg.reward)
-            },
+            reward: reward_params(&cfg.reward, &cfg.curriculum),
             physics_steps_per_policy_step: substeps,
             physics_dt_s: cfg.sim.dt_s,
             episode_steps: (e.episode_s / e.policy_dt_s).round() as u32,
@@ -366,20 +363,21 @@ impl Env {
     }
 }
 
-/// The reward's weights and coefficients as the step loop uses them (f32).
-pub fn reward_params(cfg: &RewardConfig) -> RewardParams {
+/// The reward's weights and coefficients as the step loop uses them (f32), and which terms the
+/// curriculum's k_c scales.
+pub fn reward_params(cfg: &RewardConfig, curriculum: &CurriculumConfig) -> RewardParams {
     RewardParams {
         w: cfg.weights.0.map(|v| v as f32),
         c: cfg.c.map(|v| v as f32),
         coef_min: cfg.command_coef_min as f32,
         foot_height_threshold_m: cfg.foot_height_threshold_m as f32,
-        scaled_by_k_c: reward::curriculum_terms(),
+        scaled_by_k_c: scaled_by_k_c(curriculum),
     }
 }
 
 /// The terms k_c multiplies: [`reward::TERMS`]' curriculum terms less `curriculum.exempt`
 /// (names checked by the config's validation).
-pub fn scaled_by_k_c(cfg: &CurriculumConfig) -> [bool; NUM_TERMS] {
+fn scaled_by_k_c(cfg: &CurriculumConfig) -> [bool; NUM_TERMS] {
     let mut scaled = reward::curriculum_terms();
     for (i, name) in reward::TERM_NAMES.iter().enumerate() {
         if cfg.exempt.iter().any(|e| e == name) {

@@ -13,12 +13,12 @@ use super::episode::{FigureEpisode, Trace, run_episode_traced};
 use super::gait::{self, GaitReport, LegStance};
 use super::protocol::{GRIDS, Protocol, REPEATS, tracking_figure_jobs};
 use super::stride_figure::{self, StrideRow};
-use super::tracking::TrackingRow;
 use crate::config::Config;
 use crate::error::Error;
 use crate::files::write_atomic;
 use crate::plot::{PNG_H, PNG_W, Panel, Series, save_png, write_text};
 use crate::policy::Policy;
+use crate::ppo::tracking::TrackingRow;
 use crate::robot::RobotModel;
 
 /// Foot-trajectory sampling period (s) and span (s) of Fig. 2.

@@ -237,7 +237,7 @@ pub fn sweep_table(
         let experiment = experiment_name(dir);
         if jobs.iter().any(|(e, _)| *e == experiment) {
             return Err(Error::invalid(
-                "--sweep",
+                "sweep",
                 format!("two sweeps are named {experiment:?}: give folders of different names"),
             ));
         }
@@ -356,7 +356,7 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
     let policy = Policy::load(&ckpt)?;
     if let Some(why) = policy.spec.mismatch(model) {
         return Err(Error::invalid(
-            "--sweep",
+            "sweep",
             format!("{}: {why}", ckpt.display()),
         ));
     }

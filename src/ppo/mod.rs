@@ -6,6 +6,7 @@ pub mod checkpoint;
 pub mod collect;
 pub mod rg_outputs;
 pub mod rollout;
+pub mod tracking;
 pub mod trainer;
 pub mod update;
 

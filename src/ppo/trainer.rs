@@ -11,13 +11,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{Checkpoint, TrainState};
+use super::tracking::{Tracking, TrackingRow};
 use super::{ActorCritic, Rollout, collect, update};
 use crate::config::Config;
 use crate::env::curriculum::Curriculum;
 use crate::env::mirror;
 use crate::env::vec_env::VecEnv;
 use crate::error::Error;
-use crate::eval::tracking::{self, Tracking, TrackingRow};
 use crate::files::write_atomic;
 use crate::nn::Adam;
 use crate::policy::{Policy, RuntimeSpec};
@@ -55,6 +55,9 @@ pub struct TrainOptions {
     pub seed: Option<u64>,
     /// Show a progress bar.
     pub progress: bool,
+    /// The learning curve's tracking errors of a policy, measured at every checkpoint
+    /// (`eval::tracking::evaluate`; injected, so that training does not depend on eval).
+    pub evaluate: fn(&Policy, &RobotModel, &rayon::ThreadPool) -> Tracking,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -149,12 +152,12 @@ fn first_difference(keys: Vec<KeyPair>) -> Option<KeyPair> {
 }
 
 /// `--init` needs networks of the shape the new config asks for.
-/// `flag` names the option in the message (`--init`, `--resume with --set`).
+/// `how` says how the run starts from the checkpoint, in the message ("initialised from it").
 fn check_same_shape(
     cfg: &Config,
     from: &Config,
     path: &std::path::Path,
-    flag: &str,
+    how: &str,
 ) -> Result<(), Error> {
     let keys = vec![
         key_pair("env.mode", &cfg.env.mode, &from.env.mode),
@@ -164,7 +167,7 @@ fn check_same_shape(
     match first_difference(keys) {
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
-            msg: format!("{flag}: the checkpoint's {key} is {got}, the config asks for {want}"),
+            msg: format!("{how}: the checkpoint's {key} is {got}, the config asks for {want}"),
         }),
         None => Ok(()),
     }
@@ -185,7 +188,7 @@ fn resumed_config(from: &Config, overrides: &[String], path: &Path) -> Result<Co
 /// mean (the policy period, the RG's f_max, the action scales, which are the robot
 /// profile's).
 fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error> {
-    check_same_shape(cfg, from, path, "--resume with --set")?;
+    check_same_shape(cfg, from, path, "resumed with overrides")?;
     let (e, f) = (&cfg.env, &from.env);
     let keys = vec![
         key_pair("env.num_envs", &e.num_envs, &f.num_envs),
@@ -205,8 +208,8 @@ fn check_resumable(cfg: &Config, from: &Config, path: &Path) -> Result<(), Error
         Some((key, want, got)) => Err(Error::Config {
             file: path.display().to_string(),
             msg: format!(
-                "--resume with --set cannot change {key} (the checkpoint's is {got}, the \
-                 override makes it {want}): start a new run, or --init from the checkpoint"
+                "a resumed run cannot change {key} (the checkpoint's is {got}, the \
+                 override makes it {want}): start a new run, or initialise one from the checkpoint"
             ),
         }),
         None => Ok(()),
@@ -272,13 +275,9 @@ fn advance_curriculum(
     msg
 }
 
-/// Trains; returns when the run's iterations are done or Ctrl-C was pressed.
-pub fn train(start: Start, opts: &TrainOptions, model: &RobotModel) -> Result<TrainSummary, Error> {
-    train_with(start, opts, model, |_, _, _| false)
-}
-
-/// [`train`] with `after_iteration` called after every iteration's update with the policy
-/// as it stands; returning true ends the run there (with a checkpoint), as Ctrl-C does.
+/// Trains; returns when the run's iterations are done, Ctrl-C was pressed, or
+/// `after_iteration` (called after every iteration's update with the policy as it stands)
+/// returned true, which ends the run there with a checkpoint, as Ctrl-C does.
 /// Longer than most functions because it is the training loop, kept in one piece to be
 /// read top to bottom as CleanRL's are; setup, the run folder, rollout sums, the
 /// curriculum, metrics rows and checkpoints are their own functions.
@@ -429,7 +428,7 @@ pub fn train_with(
         let caller_stop = after_iteration(&policy, &state, &pool);
         let stop = STOP.load(Ordering::SeqCst) || caller_stop;
         if it % cfg.ppo.checkpoint_every == 0 || it == total || stop {
-            last_tracking = tracking::evaluate(&policy, model, &pool);
+            last_tracking = (opts.evaluate)(&policy, model, &pool);
             let row = TrackingRow::new(it, state.env_steps, state.wall_s, &last_tracking);
             crate::files::append_csv(&tracking_csv, &row)?;
             tb.extend(tracking_scalars(&row));
@@ -571,7 +570,7 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
         Start::Init { config, from } => {
             let (cfg, _, _, state) = fresh(*config, seed);
             let ck = Checkpoint::load(&from)?;
-            check_same_shape(&cfg, &ck.config, &from, "--init")?;
+            check_same_shape(&cfg, &ck.config, &from, "initialised from it")?;
             let mut adam = ck.adam;
             adam.lr = cfg.ppo.learning_rate as f32;
             let init_note = Some(format!(
@@ -600,11 +599,11 @@ fn begin(start: Start, seed: Option<u64>) -> Result<Begun, Error> {
             } else {
                 let cfg = resumed_config(&ck.config, &overrides, &path)?;
                 let note = format!(
-                    "# resumed from {} (iteration {}, {} env steps) with --set {}\n",
+                    "# resumed from {} (iteration {}, {} env steps) with the overrides {}\n",
                     path.display(),
                     ck.state.iteration,
                     ck.state.env_steps,
-                    overrides.join(" --set ")
+                    overrides.join(", ")
                 );
                 (cfg, Some(note))
             };

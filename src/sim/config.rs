@@ -132,13 +132,7 @@ impl std::fmt::Display for Engine {
 impl std::str::FromStr for Engine {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "articulated" => Ok(Engine::Articulated),
-            "pipeline" => Ok(Engine::Pipeline),
-            _ => Err(format!(
-                "unknown engine '{s}' (allowed: articulated, pipeline)"
-            )),
-        }
+        crate::settings::from_name("engine", s)
     }
 }
 

@@ -29,11 +29,7 @@ pub enum TerrainKind {
 impl std::str::FromStr for TerrainKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "flat" => Ok(TerrainKind::Flat),
-            "hills" => Ok(TerrainKind::Hills),
-            _ => Err(format!("unknown terrain '{s}' (allowed: flat, hills)")),
-        }
+        crate::settings::from_name("terrain", s)
     }
 }
 

@@ -27,7 +27,7 @@ impl Format {
             Some("mp4") => Ok(Format::Mp4),
             Some("gif") => Ok(Format::Gif),
             _ => Err(Error::invalid(
-                "--video",
+                "video",
                 format!("{}: the extension must be .mp4 or .gif", path.display()),
             )),
         }
@@ -109,7 +109,7 @@ struct Mp4Sink {
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::invalid("--video", format!("{}: {e}", path.display()))
+    Error::invalid("video", format!("{}: {e}", path.display()))
 }
 
 impl VideoWriter {

@@ -48,7 +48,7 @@ pub const LIVE_DEFAULT: &str = "127.0.0.1:8765";
 
 /// `HOST:PORT`, or a message naming what is wrong with it.
 pub fn parse_addr(addr: &str) -> Result<(String, u16), Error> {
-    let bad = |why: &str| Error::invalid("--live", format!("{addr}: {why}"));
+    let bad = |why: &str| Error::invalid("live", format!("{addr}: {why}"));
     let (host, port) = addr
         .rsplit_once(':')
         .ok_or_else(|| bad("expected HOST:PORT"))?;
@@ -118,9 +118,9 @@ fn start_server(
         .start_blocking()
         .map_err(|e| match e {
             foxglove::FoxgloveError::Bind(io) if io.kind() == std::io::ErrorKind::AddrInUse => {
-                Error::invalid("--live", format!("{addr}: the address is in use"))
+                Error::invalid("live", format!("{addr}: the address is in use"))
             }
-            other => Error::invalid("--live", format!("{addr}: {other}")),
+            other => Error::invalid("live", format!("{addr}: {other}")),
         })
 }
 
