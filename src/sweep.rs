@@ -204,7 +204,7 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
     if spec.variants > 1 && spec.weight_noise == 0.0 {
         return Err(Error::invalid(
             "variants",
-            "more than one variant per seed needs a weight noise above 0 (they would be identical)",
+            "more than one variant per seed needs `weight_noise` above 0 (they would be identical)",
         ));
     }
     if spec.weight_noise > 0.0 && spec.terms.is_empty() {

@@ -63,8 +63,9 @@ pub fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Resu
 }
 
 /// The library names what a bad value is by its own field (`seeds`, `weight_noise`,
-/// `state_source truth`); this is the one table from those names to the flags that set
-/// them. A name ending in a space is followed by the value given.
+/// `state_source truth`), and a field its message mentions in backticks; this is the one
+/// table from those names to the flags that set them. A name ending in a space is followed
+/// by the value given.
 const FLAG_OF_FIELD: &[(&str, &str)] = &[
     ("seeds", "--seeds"),
     ("modes", "--modes"),
@@ -81,6 +82,7 @@ const FLAG_OF_FIELD: &[(&str, &str)] = &[
     ("seconds", "--seconds"),
     ("push_newtons", "--push-newtons"),
     ("drop_height_m", "--drop-height"),
+    ("no_rg_contacts", "--no-rg-contacts"),
     ("override ", "--set "),
     ("fault ", "--fault "),
     ("drag ", "--drag "),
@@ -89,11 +91,15 @@ const FLAG_OF_FIELD: &[(&str, &str)] = &[
 ];
 
 /// `e` as the command line reports it: a library error about one of its fields names the
-/// flag that set the field ([`FLAG_OF_FIELD`]); every other error is unchanged.
+/// flag that set the field, and so does a field named in backticks in its message
+/// ([`FLAG_OF_FIELD`]); every other error is unchanged.
 pub fn with_flag_names(e: Error) -> Error {
-    let Error::Invalid { what, msg } = e else {
+    let Error::Invalid { what, mut msg } = e else {
         return e;
     };
+    for (field, flag) in FLAG_OF_FIELD {
+        msg = msg.replace(&format!("`{}`", field.trim_end()), flag.trim_end());
+    }
     let renamed = FLAG_OF_FIELD
         .iter()
         .find_map(|(field, flag)| match field.strip_suffix(' ') {
@@ -119,6 +125,11 @@ mod tests {
         assert_eq!(shown("policy config"), "policy config: m");
         assert_eq!(shown("dragging"), "dragging: m");
         assert_eq!(shown("driver"), "driver: m");
+        let hint = Error::invalid("variants", "needs `weight_noise` above 0, not weight_noise");
+        assert_eq!(
+            with_flag_names(hint).to_string(),
+            "--variants: needs --reward-weight-noise above 0, not weight_noise"
+        );
         let io = Error::Config {
             file: "a.toml".into(),
             msg: "seeds".into(),

@@ -405,7 +405,7 @@ fn check_loop_options(
         return Err(Error::invalid(
             "policy",
             format!(
-                "mode {} has no rhythm generator, so no RG contacts: run without them (no_rg_contacts)",
+                "mode {} has no rhythm generator, so no RG contacts: set `no_rg_contacts`",
                 spec.mode().name()
             ),
         ));
