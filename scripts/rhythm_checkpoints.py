@@ -77,9 +77,10 @@ def print_duty(done):
         d = {leg["leg"]: leg["duty_factor"] for leg in g["legs"]}
         gap = (d["FR"] + d["FL"] - d["RR"] - d["RL"]) / 2
         pairs = g["pairs"]
-        trot = max(0.0, min(1.0, pairs["diagonal"] - pairs["lateral"]))
+        # gait.json's own score (written by eval from before it: blank)
+        trot = f"{g['trot_score']:.2f}" if "trot_score" in g else ""
         print(f"| {it} | {d['FR']:.2f} / {d['FL']:.2f} / {d['RR']:.2f} / {d['RL']:.2f} | {gap:+.2f} | "
-              f"{pairs['diagonal']:.2f} | {pairs['lateral']:.2f} | {trot:.2f} | {g['pattern']} |")
+              f"{pairs['diagonal']:.2f} | {pairs['lateral']:.2f} | {trot} | {g['pattern']} |")
 
 
 if __name__ == "__main__":

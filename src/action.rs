@@ -72,6 +72,7 @@ impl ActionMode {
         }
     }
 
+    /// The mode as configs, checkpoints and tables spell it (its serde spelling).
     pub fn name(self) -> &'static str {
         match self {
             ActionMode::Pos => "pos",
@@ -146,6 +147,12 @@ impl JointCommand {
             };
             q.clamp(self.q_lower[j], self.q_upper[j])
         })
+    }
+}
+
+impl std::fmt::Display for ActionMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
     }
 }
 

@@ -60,8 +60,8 @@ pub struct BarRow {
     pub e_wz: f64,
     pub flat_falls: usize,
     pub trot_score: f64,
-    /// The gait verdict's name (`success`, `failure_dragging`, `failure_hanging`, `no_gait`).
-    pub verdict: String,
+    /// The gait verdict (on disk as `success`, `failure_dragging`, `rg_unused`, …).
+    pub verdict: Verdict,
     pub hills_episodes: usize,
     pub hills_falls: usize,
     pub deploy_speed_mps: f64,
@@ -114,7 +114,7 @@ pub fn measure(
         e_wz: r(flat.e_wz),
         flat_falls: flat.falls,
         trot_score: r(flat.trot_score),
-        verdict: gait.verdict.name().to_string(),
+        verdict: gait.verdict,
         hills_episodes: 0,
         hills_falls: 0,
         deploy_speed_mps: r(speed),

@@ -53,7 +53,7 @@ pub struct SweepSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Job {
     pub name: String,
-    pub mode: String,
+    pub mode: ActionMode,
     pub seed: u64,
     pub variant: usize,
     /// The weight of each noised term (1-based term number as the key).
@@ -277,7 +277,7 @@ pub fn plan(spec: &SweepSpec) -> Result<(Manifest, Vec<Config>), Error> {
                 }
                 jobs.push(Job {
                     name,
-                    mode: mode.name().to_string(),
+                    mode,
                     seed,
                     variant,
                     weights,

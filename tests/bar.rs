@@ -15,7 +15,7 @@ fn passing(iteration: usize) -> BarRow {
         e_wz: 0.12,
         flat_falls: 0,
         trot_score: 0.9,
-        verdict: "success".into(),
+        verdict: rhyloc::eval::gait::Verdict::Success,
         hills_episodes: 22,
         hills_falls: 0,
         deploy_speed_mps: 1.0,

@@ -1,6 +1,6 @@
 //! Evaluation: the gait classifier on constructed contact sequences, and the figure files.
 
-use rhyloc::eval::gait::{Motion, NO_GAIT_PROGRESS_MIN, Verdict, classify};
+use rhyloc::eval::gait::{Motion, NO_GAIT_PROGRESS_MIN, Pattern, Verdict, classify};
 
 /// A base that walks at the commanded 1 m/s without falling.
 const WALKING: Motion = Motion {
@@ -49,11 +49,35 @@ fn footfall_patterns_are_named_from_pair_agreement() {
     for (offset, name) in cases {
         let (c, h) = gait(offset, [0.5; 4], [0.06; 4]);
         let r = classify(&c, &h, &WALKING);
-        assert_eq!(r.pattern, name, "{offset:?}: {:?}", r.pairs);
+        assert_eq!(r.pattern.name(), name, "{offset:?}: {:?}", r.pairs);
     }
     let (c, h) = gait([0.0, 0.5, 0.5, 0.0], [0.5; 4], [0.06; 4]);
     let p = classify(&c, &h, &WALKING).pairs;
     assert_eq!((p.diagonal, p.lateral, p.same_side), (1.0, 0.0, 0.0));
+}
+
+/// The names the tables print are the spellings serde writes and reads back, so a verdict
+/// or pattern in gait.json, bar_curve.csv or a kept sweep verdict round-trips.
+#[test]
+fn verdict_and_pattern_names_are_their_serde_spellings() {
+    for v in Verdict::ALL {
+        let json = serde_json::to_string(&v).unwrap();
+        assert_eq!(json, format!("\"{}\"", v.name()));
+        assert_eq!(serde_json::from_str::<Verdict>(&json).unwrap(), v);
+    }
+    for p in Pattern::ALL {
+        let json = serde_json::to_string(&p).unwrap();
+        assert_eq!(json, format!("\"{}\"", p.name()));
+        assert_eq!(serde_json::from_str::<Pattern>(&json).unwrap(), p);
+    }
+    // Old files' spellings read as before.
+    let old: Vec<Verdict> =
+        serde_json::from_str(r#"["success", "failure_dragging", "no_gait"]"#).unwrap();
+    assert_eq!(
+        old,
+        [Verdict::Success, Verdict::FailureDragging, Verdict::NoGait]
+    );
+    assert!(serde_json::from_str::<Pattern>("\"pronk\"").is_err());
 }
 
 #[test]

@@ -36,15 +36,12 @@ pub struct EpisodeResult {
     pub trot_score: f64,
 }
 
-/// Agreement of diagonal legs' contacts minus agreement of lateral pairs, clipped to
-/// [0, 1]: 1 for a perfect trot (diagonals together, left and right apart), 0 for
-/// standing, pronking, pacing or bounding.
+/// [`gait::PairAgreement::trot_score`] of `contacts`; 0 for none.
 pub fn trot_score(contacts: &[[bool; NUM_LEGS]]) -> f64 {
     if contacts.is_empty() {
         return 0.0;
     }
-    let p = gait::PairAgreement::of(contacts);
-    (p.diagonal - p.lateral).clamp(0.0, 1.0)
+    gait::PairAgreement::of(contacts).trot_score()
 }
 
 /// What happened at every policy step of the scored window of an episode.

@@ -449,7 +449,7 @@ impl crate::report::Report for PolicyFigures {
             .collect();
         let (g, pairs) = (&self.gait, &self.gait.pairs);
         lines.push(format!(
-            "gait: {:?}{}, {} (contacts agree: diagonal pairs {:.2}, front/hind pairs {:.2}, same side {:.2})",
+            "gait: {}{}, {} (contacts agree: diagonal pairs {:.2}, front/hind pairs {:.2}, same side {:.2})",
             g.verdict,
             g.leg.map(|l| format!(" ({l})")).unwrap_or_default(),
             g.pattern,

@@ -42,7 +42,7 @@ pub struct LegGait {
     pub touchdowns: usize,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     Success,
@@ -62,7 +62,17 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// The verdict as written in gait.json, gait.csv and sweep tables.
+    /// Every verdict, in the order of the sweep table's columns.
+    pub const ALL: [Verdict; 6] = [
+        Verdict::Success,
+        Verdict::FailureDragging,
+        Verdict::FailureHanging,
+        Verdict::NoGait,
+        Verdict::RgUnused,
+        Verdict::Vibrating,
+    ];
+
+    /// The verdict as written in gait.json, gait.csv and sweep tables (its serde spelling).
     pub fn name(self) -> &'static str {
         match self {
             Verdict::Success => "success",
@@ -100,25 +110,89 @@ impl PairAgreement {
         }
     }
 
-    /// "trot", "pace" or "bound" when one kind of pair agrees at least
-    /// [`PATTERN_AGREEMENT_MIN`] of the time and more than the others; "pronk or stand"
-    /// when all do; otherwise "mixed".
-    pub fn pattern(&self) -> &'static str {
+    /// Diagonal agreement less lateral agreement, clipped to [0, 1]: 1 for a perfect trot
+    /// (diagonals together, left and right apart), 0 for standing, pronking, pacing or
+    /// bounding. The bar's trot score.
+    pub fn trot_score(&self) -> f64 {
+        (self.diagonal - self.lateral).clamp(0.0, 1.0)
+    }
+
+    /// [`Pattern::Trot`], [`Pattern::Pace`] or [`Pattern::Bound`] when one kind of pair
+    /// agrees at least [`PATTERN_AGREEMENT_MIN`] of the time and more than the others;
+    /// [`Pattern::PronkOrStand`] when all do; otherwise [`Pattern::Mixed`].
+    pub fn pattern(&self) -> Pattern {
         let kinds = [
-            (self.diagonal, "trot"),
-            (self.same_side, "pace"),
-            (self.lateral, "bound"),
+            (self.diagonal, Pattern::Trot),
+            (self.same_side, Pattern::Pace),
+            (self.lateral, Pattern::Bound),
         ];
-        let high: Vec<&str> = kinds
+        let high: Vec<Pattern> = kinds
             .iter()
             .filter(|(a, _)| *a >= PATTERN_AGREEMENT_MIN)
-            .map(|(_, n)| *n)
+            .map(|(_, p)| *p)
             .collect();
         match high.as_slice() {
-            [one] => one,
-            [_, _, _] => "pronk or stand",
-            _ => "mixed",
+            [one] => *one,
+            [_, _, _] => Pattern::PronkOrStand,
+            _ => Pattern::Mixed,
         }
+    }
+}
+
+/// The footfall pattern the legs keep, read from their pairs' agreement
+/// ([`PairAgreement::pattern`]); on disk as `trot`, `pace`, `bound`, `pronk or stand`,
+/// `mixed`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Pattern {
+    /// Diagonal pairs together.
+    #[serde(rename = "trot")]
+    Trot,
+    /// Same-side pairs together.
+    #[serde(rename = "pace")]
+    Pace,
+    /// Fore pair and hind pair together.
+    #[serde(rename = "bound")]
+    Bound,
+    /// Every kind of pair together: all four feet down (or up) at once.
+    #[serde(rename = "pronk or stand")]
+    PronkOrStand,
+    /// No kind of pair together often enough.
+    #[serde(rename = "mixed")]
+    Mixed,
+}
+
+impl Pattern {
+    /// Every pattern.
+    pub const ALL: [Pattern; 5] = [
+        Pattern::Trot,
+        Pattern::Pace,
+        Pattern::Bound,
+        Pattern::PronkOrStand,
+        Pattern::Mixed,
+    ];
+
+    /// The pattern as written in stride.csv, gait reports and sweep tables (its serde
+    /// spelling).
+    pub fn name(self) -> &'static str {
+        match self {
+            Pattern::Trot => "trot",
+            Pattern::Pace => "pace",
+            Pattern::Bound => "bound",
+            Pattern::PronkOrStand => "pronk or stand",
+            Pattern::Mixed => "mixed",
+        }
+    }
+}
+
+impl std::fmt::Display for Pattern {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
     }
 }
 
@@ -130,7 +204,9 @@ pub struct GaitReport {
     pub legs: Vec<LegGait>,
     pub pairs: PairAgreement,
     /// [`PairAgreement::pattern`] of `pairs`.
-    pub pattern: &'static str,
+    pub pattern: Pattern,
+    /// [`PairAgreement::trot_score`] of `pairs`.
+    pub trot_score: f64,
     /// What the base did (the `no_gait` checks).
     pub motion: Motion,
     /// Footfalls and the RG's use over the episode, when [`GaitReport::with_rhythm`]
@@ -231,6 +307,7 @@ pub fn classify(
         legs,
         pairs,
         pattern: pairs.pattern(),
+        trot_score: pairs.trot_score(),
         motion: *motion,
         rhythm: None,
     }

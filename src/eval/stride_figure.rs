@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::episode::{FigureEpisode, Trace};
-use super::gait::PairAgreement;
+use super::gait::{PairAgreement, Pattern};
 use super::protocol::GRID_VX;
 use crate::config::Config;
 use crate::error::Error;
@@ -29,7 +29,7 @@ pub struct StrideRow {
     pub stride_length_m: f64,
     pub measures: StrideMeasures,
     /// [`PairAgreement::pattern`] of the pooled contacts.
-    pub pattern: &'static str,
+    pub pattern: Pattern,
 }
 
 /// One stride.csv column: its name and how a row's field is written.
@@ -58,7 +58,7 @@ const COLUMNS: [Column; 15] = [
         opt(r.measures.touchdowns_per_rg_cycle)
     }),
     ("rg_agreement", |r| opt(r.measures.rg_agreement)),
-    ("pattern", |r| r.pattern.to_string()),
+    ("pattern", |r| r.pattern.name().to_string()),
     ("duty_factor", |r| opt(r.measures.duty_factor)),
     ("swing_share", |r| opt(r.measures.swing_share)),
     ("flight_share", |r| opt(r.measures.flight_share)),

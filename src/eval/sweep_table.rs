@@ -8,11 +8,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
 
 use super::episode::trot_score;
 use super::figures::{gait_episode, read_run};
-use super::gait::{GaitReport, PairAgreement, Verdict};
+use super::gait::{GaitReport, PairAgreement, Pattern, Verdict};
 use crate::action::ActionMode;
 use crate::error::Error;
 use crate::files::write_atomic;
@@ -24,13 +24,27 @@ use crate::sweep::{Job, KEPT_VERDICT, read_manifest};
 /// The verdict of a job without its final checkpoint.
 pub const UNFINISHED: &str = "unfinished";
 
+/// A job's verdict as the tables write it: [`UNFINISHED`] for none yet.
+fn verdict_name(v: Option<Verdict>) -> &'static str {
+    v.map_or(UNFINISHED, Verdict::name)
+}
+
+fn serialize_verdict<S: Serializer>(v: &Option<Verdict>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(verdict_name(*v))
+}
+
+/// A job's pattern as the tables write it: empty for none yet.
+fn serialize_pattern<S: Serializer>(p: &Option<Pattern>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(p.map_or("", Pattern::name))
+}
+
 /// One job of the sweep, evaluated.
 #[derive(Clone, Debug, Serialize)]
 pub struct SweepRow {
     /// The sweep folder's name (the experiment).
     pub experiment: String,
     pub name: String,
-    pub mode: String,
+    pub mode: ActionMode,
     pub seed: u64,
     pub variant: usize,
     /// The noised terms' weights of this job, and their noise factors.
@@ -42,15 +56,18 @@ pub struct SweepRow {
     pub e_vx: f64,
     pub e_wz: f64,
     /// `success`, `failure_dragging`, `failure_hanging`, `no_gait`, `rg_unused`,
-    /// `vibrating`, or `unfinished` (no checkpoint with the job's iterations yet).
-    pub verdict: String,
+    /// `vibrating`; written `unfinished` when none (no checkpoint with the job's iterations
+    /// yet).
+    #[serde(serialize_with = "serialize_verdict")]
+    pub verdict: Option<Verdict>,
     /// The failing leg, if one failed.
     pub leg: Option<String>,
     pub trot_score: f64,
     /// The footfall pattern (`trot`, `pace`, `bound`, `pronk or stand`, `mixed`; empty if
     /// unfinished), the pairs' agreement it is read from, and each leg's duty factor and
     /// touchdowns in the gait episode.
-    pub pattern: String,
+    #[serde(serialize_with = "serialize_pattern")]
+    pub pattern: Option<Pattern>,
     pub pairs: Option<PairAgreement>,
     pub legs: Vec<LegFootfall>,
     /// The verdict came from the run's kept `verdict.json`, its checkpoint being gone.
@@ -72,10 +89,10 @@ pub struct LegFootfall {
 struct KeptVerdict {
     /// Iterations of the checkpoint it was measured on.
     iteration: usize,
-    verdict: String,
+    verdict: Verdict,
     leg: Option<String>,
     trot_score: f64,
-    pattern: String,
+    pattern: Pattern,
     pairs: PairAgreement,
     legs: Vec<LegFootfall>,
 }
@@ -84,10 +101,10 @@ impl KeptVerdict {
     fn of(iteration: usize, g: &GaitReport, trot_score: f64) -> Self {
         KeptVerdict {
             iteration,
-            verdict: g.verdict.name().into(),
+            verdict: g.verdict,
             leg: g.leg.map(str::to_string),
             trot_score,
-            pattern: g.pattern.into(),
+            pattern: g.pattern,
             pairs: g.pairs,
             legs: g
                 .legs
@@ -112,20 +129,20 @@ impl KeptVerdict {
 
     fn apply(self, row: &mut SweepRow) {
         row.iteration = self.iteration;
-        row.verdict = self.verdict;
+        row.verdict = Some(self.verdict);
         row.leg = self.leg;
         row.trot_score = self.trot_score;
-        row.pattern = self.pattern;
+        row.pattern = Some(self.pattern);
         row.pairs = Some(self.pairs);
         row.legs = self.legs;
     }
 }
 
 /// Successes and failures of one mode in one experiment.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct ModeCount {
     pub experiment: String,
-    pub mode: String,
+    pub mode: ActionMode,
     pub jobs: usize,
     pub success: usize,
     pub failure_dragging: usize,
@@ -140,16 +157,31 @@ pub struct ModeCount {
 }
 
 impl ModeCount {
-    fn add(&mut self, verdict: &str) {
+    fn new(experiment: &str, mode: ActionMode) -> Self {
+        ModeCount {
+            experiment: experiment.to_string(),
+            mode,
+            jobs: 0,
+            success: 0,
+            failure_dragging: 0,
+            failure_hanging: 0,
+            no_gait: 0,
+            rg_unused: 0,
+            vibrating: 0,
+            unfinished: 0,
+        }
+    }
+
+    fn add(&mut self, verdict: Option<Verdict>) {
         self.jobs += 1;
         match verdict {
-            v if v == Verdict::Success.name() => self.success += 1,
-            v if v == Verdict::FailureDragging.name() => self.failure_dragging += 1,
-            v if v == Verdict::FailureHanging.name() => self.failure_hanging += 1,
-            v if v == Verdict::NoGait.name() => self.no_gait += 1,
-            v if v == Verdict::RgUnused.name() => self.rg_unused += 1,
-            v if v == Verdict::Vibrating.name() => self.vibrating += 1,
-            _ => self.unfinished += 1,
+            Some(Verdict::Success) => self.success += 1,
+            Some(Verdict::FailureDragging) => self.failure_dragging += 1,
+            Some(Verdict::FailureHanging) => self.failure_hanging += 1,
+            Some(Verdict::NoGait) => self.no_gait += 1,
+            Some(Verdict::RgUnused) => self.rg_unused += 1,
+            Some(Verdict::Vibrating) => self.vibrating += 1,
+            None => self.unfinished += 1,
         }
     }
 }
@@ -253,26 +285,22 @@ pub fn sweep_table(
 
     // Experiments in the order given, modes in the paper's (POS, INC, RHY+POS, RHY+INC).
     let experiments: Vec<String> = dirs.iter().map(|d| experiment_name(d)).collect();
-    let mode_rank = |m: &str| {
+    let mode_rank = |m: ActionMode| {
         ActionMode::ALL
             .iter()
-            .position(|a| a.name() == m)
+            .position(|a| *a == m)
             .unwrap_or(ActionMode::ALL.len())
     };
-    let mut by_mode: BTreeMap<(usize, usize, String), ModeCount> = BTreeMap::new();
+    let mut by_mode: BTreeMap<(usize, usize), ModeCount> = BTreeMap::new();
     for r in &rows {
         let e = experiments
             .iter()
             .position(|e| *e == r.experiment)
             .unwrap_or(0);
         by_mode
-            .entry((e, mode_rank(&r.mode), r.mode.clone()))
-            .or_insert_with(|| ModeCount {
-                experiment: r.experiment.clone(),
-                mode: r.mode.clone(),
-                ..ModeCount::default()
-            })
-            .add(&r.verdict);
+            .entry((e, mode_rank(r.mode)))
+            .or_insert_with(|| ModeCount::new(&r.experiment, r.mode))
+            .add(r.verdict);
     }
     let modes: Vec<ModeCount> = by_mode.into_values().collect();
 
@@ -285,7 +313,7 @@ pub fn sweep_table(
             csv,
             "{},{},{},{}",
             m.experiment,
-            m.mode,
+            m.mode.name(),
             m.jobs,
             counts.join(",")
         );
@@ -320,7 +348,7 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
     let mut row = SweepRow {
         experiment: experiment.to_string(),
         name: job.name.clone(),
-        mode: job.mode.clone(),
+        mode: job.mode,
         seed: job.seed,
         variant: job.variant,
         weights: job.weights.clone(),
@@ -328,10 +356,10 @@ fn evaluate_job(experiment: &str, job: &Job, model: &RobotModel) -> Result<Sweep
         iteration: 0,
         e_vx: f64::NAN,
         e_wz: f64::NAN,
-        verdict: UNFINISHED.into(),
+        verdict: None,
         leg: None,
         trot_score: f64::NAN,
-        pattern: String::new(),
+        pattern: None,
         pairs: None,
         legs: Vec::new(),
         kept: false,
@@ -409,10 +437,10 @@ fn runs_csv(rows: &[SweepRow]) -> String {
             r.iteration,
             r.e_vx,
             r.e_wz,
-            r.verdict,
+            verdict_name(r.verdict),
             r.leg.as_deref().unwrap_or(""),
             r.trot_score,
-            r.pattern,
+            r.pattern.map_or("", Pattern::name),
             pairs,
             duty.join(","),
             downs.join(",")
@@ -443,7 +471,7 @@ fn bar_panels(modes: &[ModeCount]) -> Vec<Bars> {
             Bars {
                 title: format!("{e} ({total} policies)"),
                 y_label: "policies".into(),
-                categories: ms.iter().map(|m| m.mode.clone()).collect(),
+                categories: ms.iter().map(|m| m.mode.name().to_string()).collect(),
                 series,
             }
         })
