@@ -145,7 +145,7 @@ pub fn ppo_figures(model: &RobotModel, threads: usize) -> (f64, f64) {
         .collect();
     let update_s = median(times);
     let config = Config::default();
-    let spec = crate::policy::RuntimeSpec::new(&config, model);
+    let spec = crate::runtime::spec::RuntimeSpec::new(&config, model);
     let policy = ac.policy(&spec, &config, 0, 0);
     let mut s = crate::policy::ActScratch::default();
     let obs: Vec<f32> = (0..60).map(|k| (k as f32 * 0.37).sin()).collect();

@@ -18,8 +18,10 @@
 //! - [`rhythm`], [`action`], [`reward`]: the rhythm generator, the four action modes, the
 //!   15 reward terms; [`stride`]: touchdowns and the RG's use over a stretch of a run (eval's
 //!   stride figure and gait verdict, deploy's rhythm report)
-//! - [`policy`]: the trained policy as a unit (normaliser, actor, runtime contract), its
-//!   files, and the runtime shared by training and deployment
+//! - [`runtime`]: the policy's runtime contract, observation and per-period state, shared
+//!   by the training environment and deployment
+//! - [`policy`]: the trained policy as a unit (normaliser, actor, runtime contract) and its
+//!   files
 //! - [`env`]: the paper's MDP (commands, noise, curriculum, randomisation, vec_env)
 //! - [`nn`]: our MLP with backpropagation on faer, Adam, Gaussian head, normaliser
 //! - [`ppo`]: rollouts, GAE, the PPO update, the trainer, checkpoints
@@ -62,6 +64,7 @@ pub mod reward;
 pub mod rhythm;
 pub mod robot;
 pub mod run_dir;
+pub mod runtime;
 pub mod scenario;
 pub mod schedule;
 pub mod settings;

@@ -136,7 +136,7 @@ mod tests {
         assert_eq!(cfg.sim.torque_limit_nm, PerRole::Roles([18.0, 18.0, 28.0]));
         assert_eq!(cfg.sim.rated_speed_rad_s.role(2), 18.3);
         assert_eq!(cfg.increment_speed_rad_s(), 10.6);
-        let spec = crate::policy::RuntimeSpec::new(&cfg, &model);
+        let spec = crate::runtime::spec::RuntimeSpec::new(&cfg, &model);
         assert!((spec.joints.dq_max_rad - 0.106).abs() < 1e-7);
         assert_eq!(spec.actuator.speed_limit_rad_s.role(0), 40.0);
         // The same values written in the config pass; others are refused by key.

@@ -34,9 +34,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::policy::obs::ObsState;
 use crate::policy::{ActScratch, Policy, PolicyRuntime, RuntimeSpec};
 use crate::robot::{NUM_JOINTS, NUM_LEGS, RobotModel, kinematics::Kinematics};
+use crate::runtime::obs::ObsState;
 use crate::sim::Vector;
 use driver::{Driver, ImuSample, MotorCommand, SensorFrame};
 use estimator::{Estimator, EstimatorConfig, EstimatorInput};
@@ -141,7 +141,9 @@ pub struct DeploySummary {
     /// The RG's frequency in stance and swing, the swing share and the flight share, over
     /// the run, before the marked window (`--drag`) and in it.
     pub rhythm: RhythmReport,
+    /// How many times the safe mode was entered: 0 or 1, the damping state being latched.
     pub safe_mode_events: usize,
+    /// The entry, with its time and reason (a list for the JSON's readers: at most one).
     pub safe_mode: Vec<SafeModeEvent>,
     pub imu_frames_dropped: u32,
     pub frames_missing_or_stale: u32,
@@ -320,8 +322,8 @@ impl Score {
                 .as_ref()
                 .map(RhythmStats::report)
                 .unwrap_or_default(),
-            safe_mode_events: s.safe.len(),
-            safe_mode: s.safe,
+            safe_mode_events: usize::from(s.latched.is_some()),
+            safe_mode: s.latched.into_iter().collect(),
             imu_frames_dropped: s.safety.imu_frames_dropped,
             frames_missing_or_stale: s.safety.frames_missing_or_stale,
             latency_ms: s.truth_end.as_ref().map(|(_, l)| l * 1e3),
@@ -337,7 +339,8 @@ struct SummaryInputs<'a> {
     start: Option<crate::sim::RobotState>,
     truth_end: Option<(crate::sim::RobotState, f64)>,
     compared: bool,
-    safe: Vec<SafeModeEvent>,
+    /// The fault that latched the damping state, if one did.
+    latched: Option<SafeModeEvent>,
     safety: &'a Safety,
 }
 
@@ -454,29 +457,34 @@ pub fn run<D: Driver>(
     let mut scratch = ActScratch::default();
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
-    let mut safe: Vec<SafeModeEvent> = Vec::new();
+    let mut latched: Option<SafeModeEvent> = None;
     let mut state = LoopState::Safe;
     let mut score = Score::new(spec, opts);
     let mut notices = Vec::new();
     let periods = (opts.duration_s / dt).round() as usize;
     let wall0 = Instant::now();
     let driver_err = |e: driver::DriverFault| Error::invalid("driver", e.0);
-    let mut ran = periods;
-    for k in 0..periods {
+    let mut ran = 0;
+    // The loop's only way out is the state machine's: the end of the duration or the
+    // operator's quit is its End event, and Stopped ends the loop.
+    loop {
+        if ran == periods || opts.operator.as_ref().is_some_and(|l| l.has_quit()) {
+            state = state.next(LoopEvent::End);
+        }
+        if state == LoopState::Stopped {
+            break;
+        }
+        ran += 1;
         let t = drv.now_s();
         let command = match &opts.operator {
-            Some(live) if live.has_quit() => {
-                ran = k;
-                break;
-            }
             Some(live) => live.get(),
             None => command_at(&opts.schedule, t),
         };
         notices.clear();
         let read = drv.read();
-        let safe_before = safe.len();
+        let mut entered_now = false;
         if let Some(reason) = safety.check(t, read, &mut notices) {
-            fault(&mut state, &mut safe, t, reason);
+            entered_now = fault(&mut state, &mut latched, t, reason);
         }
         let truth = drv.ground_truth().map(|g| g.state());
         let Some((f, imu)) = safety.latest() else {
@@ -498,7 +506,7 @@ pub fn run<D: Driver>(
                 sensed: None,
                 truth: truth.as_ref(),
                 notices: &notices,
-                safe_mode_entered: safe.get(safe_before),
+                safe_mode_entered: latched.as_ref().filter(|_| entered_now),
                 state,
             });
             drv.advance(dt).map_err(driver_err)?;
@@ -529,12 +537,8 @@ pub fn run<D: Driver>(
                 acted = true;
                 pd_commands(runtime.apply(spec, &action), spec)
             } else {
-                fault(
-                    &mut state,
-                    &mut safe,
-                    t,
-                    "policy output is not finite".into(),
-                );
+                let reason = "policy output is not finite".to_string();
+                entered_now |= fault(&mut state, &mut latched, t, reason);
                 safe_commands(safe_kd)
             }
         } else {
@@ -552,19 +556,17 @@ pub fn run<D: Driver>(
             sensed: Some((&f, &imu, &estimate)),
             truth: truth.as_ref(),
             notices: &notices,
-            safe_mode_entered: safe.get(safe_before),
+            safe_mode_entered: latched.as_ref().filter(|_| entered_now),
             state,
         });
         drv.advance(dt).map_err(driver_err)?;
         if opts.realtime {
-            let due = Duration::from_secs_f64((k + 1) as f64 * dt);
+            let due = Duration::from_secs_f64(ran as f64 * dt);
             if let Some(wait) = due.checked_sub(wall0.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
     }
-    state = state.next(LoopEvent::End);
-    debug_assert_eq!(state, LoopState::Stopped);
     let truth_end = drv.ground_truth().map(|g| (g.state(), g.latency_s()));
     if let (Some(p), Some(r)) = (&opts.plot, &score.rhythm) {
         r.save_plot(p)?;
@@ -574,19 +576,28 @@ pub fn run<D: Driver>(
         start,
         truth_end,
         compared: opts.compare_estimators,
-        safe,
+        latched,
         safety: &safety,
     }))
 }
 
-/// A fault at `t_s`: the first one latches the damping state and is recorded in `log`
-/// with its reason; later ones change nothing.
-fn fault(state: &mut LoopState, log: &mut Vec<SafeModeEvent>, t_s: f64, reason: String) {
-    if !state.is_damping() {
-        eprintln!("rhyloc deploy: t = {t_s:.2} s: safe mode: {reason}");
-        log.push(SafeModeEvent { t_s, reason });
-    }
+/// A fault at `t_s`: the state takes the Fault event. Returns whether this fault is what
+/// latched the damping state, and then records it, with its reason, in `latched`; later
+/// faults change nothing.
+fn fault(
+    state: &mut LoopState,
+    latched: &mut Option<SafeModeEvent>,
+    t_s: f64,
+    reason: String,
+) -> bool {
+    let was_damping = state.is_damping();
     *state = state.next(LoopEvent::Fault);
+    let entered = state.is_damping() && !was_damping;
+    if entered {
+        eprintln!("rhyloc deploy: t = {t_s:.2} s: safe mode: {reason}");
+        *latched = Some(SafeModeEvent { t_s, reason });
+    }
+    entered
 }
 
 /// What the policy sees from the estimate: the filter's velocity, the gyro, gravity from
@@ -647,7 +658,7 @@ fn safe_commands(kd: f32) -> [MotorCommand; NUM_JOINTS] {
 /// The normal motor commands: PD on q̂ (rad) with the policy's training gains.
 fn pd_commands(
     q_hat: &[f32; NUM_JOINTS],
-    spec: &crate::policy::RuntimeSpec,
+    spec: &crate::runtime::spec::RuntimeSpec,
 ) -> [MotorCommand; NUM_JOINTS] {
     std::array::from_fn(|j| MotorCommand {
         q_des: q_hat[j],

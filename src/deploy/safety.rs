@@ -4,8 +4,8 @@
 //! keeps the last good frame and IMU sample and says when the loop must stop acting.
 
 use super::driver::{DriverFault, ImuSample, SensorFrame};
-use crate::policy::spec::joint_names;
 use crate::robot::NUM_JOINTS;
+use crate::runtime::spec::joint_names;
 
 /// A frame older than this (s) is stale (nominal latency is 16–28 ms).
 pub const STALE_AFTER_S: f64 = 0.05;

@@ -137,7 +137,7 @@ mod tests {
     #[test]
     fn the_mirror_of_named_entries_is_their_partner() {
         let mode = ActionMode::RhyInc;
-        let names = crate::policy::obs::names(mode);
+        let names = crate::runtime::obs::names(mode);
         let m = left_right(mode);
         let at = |n: &str| names.iter().position(|x| x == n).unwrap();
         let cases = [

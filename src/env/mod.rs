@@ -20,11 +20,12 @@ use crate::config::{
     CommandConfig, Config, DragConfig, NoiseConfig, PushConfig, RandomizationConfig, TerrainKind,
 };
 use crate::config::{CurriculumConfig, RewardConfig};
-use crate::policy::obs::ObsState;
-use crate::policy::{PolicyRuntime, RuntimeSpec};
 use crate::reward::{self, NUM_TERMS, RewardInput, RewardParams};
 use crate::rhythm::Rhythm;
 use crate::robot::{NUM_JOINTS, RobotModel};
+use crate::runtime::PolicyRuntime;
+use crate::runtime::obs::ObsState;
+use crate::runtime::spec::RuntimeSpec;
 use crate::sim::{RESET_CLEARANCE_M, Sim, Terrain};
 
 /// Everything an environment needs that does not change between steps, shared by all.

@@ -5,7 +5,7 @@ use rand::Rng;
 use rapier3d::math::Vector;
 
 use crate::config::NoiseConfig;
-use crate::policy::obs::ObsState;
+use crate::runtime::obs::ObsState;
 
 fn jitter(rng: &mut impl Rng, amplitude: f64) -> f32 {
     if amplitude > 0.0 {

@@ -110,7 +110,7 @@ fn roles(v: &PerRole<f32>) -> String {
     }
 }
 
-/// The model's metadata: everything [`crate::policy::RuntimeSpec`] holds, each number as its own key and
+/// The model's metadata: everything [`crate::runtime::spec::RuntimeSpec`] holds, each number as its own key and
 /// each rule in words, so that a runtime elsewhere can rebuild the observation and apply
 /// the action from the file alone (`docs/policy.md` says the same at more length).
 /// The `initial_state` rule for a policy whose RG phases start as `phases`.
@@ -156,7 +156,7 @@ pub fn metadata(policy: &Policy) -> Vec<(String, String)> {
         ("mode", mode.name().into()),
         ("robot", spec.robot.clone()),
         ("joint_order", spec.joint_names.join(",")),
-        ("obs_order", crate::policy::obs::names(mode).join(",")),
+        ("obs_order", crate::runtime::obs::names(mode).join(",")),
         ("action_order", mode.action_names().join(",")),
         (
             "obs_terms",

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::spec::RuntimeSpec;
 use crate::nn::Activation;
+use crate::runtime::spec::RuntimeSpec;
 
 /// Format of a policy file.
 pub const FORMAT: &str = "rhyloc-policy-1";

@@ -4,10 +4,10 @@
 //! spec is derived from its config and that robot.
 
 use super::header::{FORMAT, PolicyHeader};
-use super::spec::RuntimeSpec;
 use super::tensors::TensorReader;
 use crate::config::Config;
 use crate::error::Error;
+use crate::runtime::spec::RuntimeSpec;
 
 pub const CHECKPOINT_FORMAT_V1: &str = "rhyloc-checkpoint-1";
 

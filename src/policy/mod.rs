@@ -3,19 +3,18 @@
 //! configuration it was trained under. Saved as its own small safetensors file; every
 //! checkpoint contains one. Evaluation, deployment and export depend on this module only.
 //!
-//! - [`spec`]: the runtime contract (action layout, RG map, limits, gains, periods, latency)
-//! - [`obs`]: the observation layout and its assembly
-//! - [`runtime`]: the state carried between periods (rhythm, q̂), observe and apply
+//! - [`spec`], [`obs`], [`runtime`]: the runtime contract, the observation and the state
+//!   carried between periods, which live in [`crate::runtime`] (below the training
+//!   environment, which shares them) and are re-exported here
 //! - [`tensors`]: the safetensors reading and writing shared with checkpoints
 //! - [`legacy`]: reading the policy out of first-format checkpoints
 //! - [`header`]: the format names and the JSON header of a policy file
 
 pub mod header;
 pub mod legacy;
-pub mod obs;
-pub mod runtime;
-pub mod spec;
 pub mod tensors;
+
+pub use crate::runtime::{self, obs, spec};
 
 use std::path::Path;
 
@@ -24,9 +23,9 @@ use faer::Par;
 use crate::config::Config;
 use crate::error::Error;
 use crate::nn::{Mlp, MlpCache, Normalizer};
+pub use crate::runtime::PolicyRuntime;
+pub use crate::runtime::spec::RuntimeSpec;
 pub use header::{CHECKPOINT_FORMAT, FORMAT, PolicyHeader};
-pub use runtime::PolicyRuntime;
-pub use spec::RuntimeSpec;
 use tensors::{TensorReader, TensorWriter};
 
 /// A policy: normaliser, actor and runtime contract, and where it came from.

@@ -1,5 +1,11 @@
-//! The state a running policy carries between control periods and the two things it does
-//! each period, shared by the training environment and the deploy loop:
+//! A policy's runtime contract and state, shared by the training environment and the deploy
+//! loop (it sits below both, so the environment does not reach up into [`crate::policy`]):
+//!
+//! - [`spec`]: the contract stored with every policy (action layout, RG map, limits, gains,
+//!   periods, latency);
+//! - [`obs`]: the observation layout and its assembly;
+//! - [`PolicyRuntime`] (this file): the state a running policy carries between control
+//!   periods and the two things it does each period:
 //!
 //! 1. [`PolicyRuntime::observe`]: command, sensed (or estimated) state, q̂ and the rhythm
 //!    → the observation;
@@ -10,12 +16,15 @@
 //! policy's `rg_initial_phases` says (by default each leg's uniform in [0, 2π), no gait
 //! baked in; or a trot); without an RG the phases stay 0.
 
+pub mod obs;
+pub mod spec;
+
 use rand::Rng;
 
-use super::obs::{self, ObsState};
-use super::spec::RuntimeSpec;
 use crate::rhythm::Rhythm;
 use crate::robot::NUM_JOINTS;
+use obs::ObsState;
+use spec::RuntimeSpec;
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PolicyRuntime {

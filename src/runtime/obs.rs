@@ -3,7 +3,7 @@
 //! gravity direction (IMU frame) 3, q 12, q̇ 12, q_e = q̂ − q 12, (sin φ, cos φ) per leg 8,
 //! RG frequencies 4. Built from an [`ObsState`], which training fills from the simulator's
 //! delayed, noisy sensors and deployment from its state estimator: the same code for both
-//! ([`super::runtime::PolicyRuntime::observe`]).
+//! ([`super::PolicyRuntime::observe`]).
 
 use rapier3d::math::Vector;
 
