@@ -9,9 +9,10 @@
 //! scored from `SCORE_FROM_S`.
 //!
 //! `cargo run --release --example rg_probe -- POLICY [--robot PROFILE] [--half all|stance|swing]
-//!  [--legs all|fore|hind] [--offsets -0.3,0,0.3] [--speeds 0.3,0.55,1.05,2]` prints CSV on
+//!  [--legs all|fore|hind] [--offsets -0.3,0,0.3] [--speeds 0.3,0.55,1.05,2] [--wz 1]` prints CSV on
 //! stdout; with `--legs` only the fore (FR, FL) or hind (RR, RL) legs' RGs are offset, and
-//! the CSV gives the fore and hind legs' duty factors apart.
+//! the CSV gives the fore and hind legs' duty factors apart; `--wz W` commands a yaw rate
+//! (rad/s) in every cell, and the CSV gives the achieved one.
 
 use std::path::PathBuf;
 
@@ -62,6 +63,8 @@ struct Args {
     legs: Legs,
     offsets: Vec<f32>,
     speeds: Vec<f32>,
+    /// Commanded yaw rate (rad/s) of every cell.
+    wz: f32,
 }
 
 fn list(s: &str) -> Vec<f32> {
@@ -83,6 +86,7 @@ fn args() -> Args {
         legs: Legs::All,
         offsets: vec![-0.3, -0.15, 0.0, 0.15, 0.3],
         speeds: vec![0.3, 0.55, 1.05, 2.0],
+        wz: 0.0,
     };
     while let Some(x) = it.next() {
         let mut val = || it.next().unwrap_or_else(|| panic!("{x} needs a value"));
@@ -106,6 +110,7 @@ fn args() -> Args {
             }
             "--offsets" => a.offsets = list(&val()),
             "--speeds" => a.speeds = list(&val()),
+            "--wz" => a.wz = list(&val())[0],
             p if !p.starts_with("--") => a.policy = PathBuf::from(p),
             f => panic!("unknown flag {f}"),
         }
@@ -121,6 +126,10 @@ fn args() -> Args {
 struct Cell {
     terms: [f64; NUM_TERMS],
     vx: f64,
+    /// Sum of the trunk's yaw rate (rad/s, world z).
+    wz: f64,
+    /// Sum of |ω̂z − ωz| (rad/s): the learning curve's e_wz.
+    e_wz: f64,
     steps: usize,
     falls: usize,
     stride: StrideSums,
@@ -138,7 +147,7 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
     c.env.hills_start_spread_m = 0.0;
     c.env.command.vx = [vx as f64; 2];
     c.env.command.vy = [0.0; 2];
-    c.env.command.wz = [0.0; 2];
+    c.env.command.wz = [a.wz as f64; 2];
     c.env.command.resample_s = 0.0;
     let p = EnvParams::new(&c, model);
     let rg = c.env.mode.rg_outputs();
@@ -146,6 +155,8 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
     let mut cell = Cell {
         terms: [0.0; NUM_TERMS],
         vx: 0.0,
+        wz: 0.0,
+        e_wz: 0.0,
         steps: 0,
         falls: 0,
         stride: StrideSums::new(c.env.policy_dt_s, range),
@@ -180,6 +191,8 @@ fn run_cell(policy: &Policy, model: &rhyloc::robot::RobotModel, a: &Args, vx: f3
                     cell.terms[k] += *v as f64;
                 }
                 cell.vx += st.base_lin_vel_body.x as f64;
+                cell.wz += st.base_ang_vel_body.z as f64;
+                cell.e_wz += (st.base_ang_vel_body.z - a.wz).abs() as f64;
                 cell.steps += 1;
                 for (l, &c) in st.foot_contact.iter().enumerate() {
                     cell.down[l] += c as usize;
@@ -211,6 +224,9 @@ fn main() {
         "commanded_vx",
         "offset",
         "achieved_vx",
+        "commanded_wz",
+        "achieved_wz",
+        "e_wz",
         "falls",
         "footfall_frequency_hz",
         "rg_frequency_stance_hz",
@@ -232,6 +248,9 @@ fn main() {
                 format!("{vx}"),
                 format!("{d}"),
                 format!("{:.3}", cell.vx / n),
+                format!("{}", a.wz),
+                format!("{:.3}", cell.wz / n),
+                format!("{:.3}", cell.e_wz / n),
                 format!("{}", cell.falls),
                 fmt(m.footfall_frequency_hz),
                 fmt(m.rg_frequency_stance_hz),
