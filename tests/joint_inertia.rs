@@ -336,6 +336,55 @@ fn the_tree_factorisation_solves_like_a_dense_lu() {
     assert!(!ldl.factorize(&parent, |r, c| indefinite[r][c]));
 }
 
+/// Several right-hand sides solved side by side give each column's one-at-a-time solve to
+/// the bit, with zero entries in some columns (which the one-at-a-time solve skips) and
+/// fewer columns than lanes.
+#[test]
+fn lanes_solve_each_column_as_the_single_solve_does() {
+    use rand::{Rng, SeedableRng};
+    use rapier3d::dynamics::TREE_LDL_LANES as LANES;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for n in [1, 6, 18, 40] {
+        let (parent, m) = tree_spd(n, &mut rng);
+        let mut ldl = rapier3d::dynamics::TreeLdl::new();
+        assert!(ldl.factorize(&parent, |r, c| m[(r, c)] as f32));
+        for used in 1..=3 {
+            // Right-hand sides with about a third of their entries exactly zero.
+            let b: Vec<Vec<f32>> = (0..used)
+                .map(|_| {
+                    (0..n)
+                        .map(|_| {
+                            if rng.random_bool(0.33) {
+                                0.0
+                            } else {
+                                rng.random_range(-1.0f32..1.0)
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut lanes = vec![[0.0f32; LANES]; n];
+            for (c, col) in b.iter().enumerate() {
+                for (k, v) in col.iter().enumerate() {
+                    lanes[k][c] = *v;
+                }
+            }
+            ldl.solve_lanes(&mut lanes, used);
+            for (c, col) in b.iter().enumerate() {
+                let mut single = nalgebra::DMatrix::from_column_slice(n, 1, col);
+                ldl.solve_mut(&mut single);
+                for k in 0..n {
+                    assert_eq!(
+                        lanes[k][c].to_bits(),
+                        single[(k, 0)].to_bits(),
+                        "n = {n}, {used} columns, column {c}, entry {k}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// Largest linear and angular momentum (world frame, the latter about the world origin)
 /// of the floating robot over 1 s without gravity or ground contact, each relative to the
 /// largest momentum its joints alone carry, and the largest trunk rotation (rad), at physics

@@ -247,32 +247,17 @@ impl ContactRows {
                 let (point, dp2) = (sp.point_world, sp.arm2_world);
                 let pr = &mut c.points[k];
                 pr.j_id = j_id;
-                let torque_dir2 = dp2.cross(-dir1);
-                let inv_r2 = mb
-                    .fill_jacobians_pub(
-                        m.link_id,
-                        -dir1,
-                        torque_dir2,
-                        &mut j_id,
-                        &mut self.jacobians,
-                    )
-                    .0;
-                pr.r_normal = inv(0.0 + inv_r2);
+                // The normal row, then the two friction rows, solved side by side.
+                let dirs = [-dir1, -tangents1[0], -tangents1[1]];
+                let rows = dirs.map(|d| (d, dp2.cross(d)));
+                let jw =
+                    mb.fill_jacobians_lanes_pub(m.link_id, &rows, &mut j_id, &mut self.jacobians);
+                pr.r_normal = inv(0.0 + jw[0]);
                 pr.impulse = sp.warmstart_normal;
                 let w = sp.warmstart_tangent_world;
                 pr.tangent_impulse = na::Vector2::new(w.dot(tangents1[0]), w.dot(tangents1[1]));
-                for (j, t) in tangents1.iter().enumerate() {
-                    let torque_dir2 = dp2.cross(-*t);
-                    let inv_r2 = mb
-                        .fill_jacobians_pub(
-                            m.link_id,
-                            -*t,
-                            torque_dir2,
-                            &mut j_id,
-                            &mut self.jacobians,
-                        )
-                        .0;
-                    pr.r_tangent[j] = inv(0.0 + inv_r2);
+                for j in 0..2 {
+                    pr.r_tangent[j] = inv(0.0 + jw[1 + j]);
                 }
                 let point2 = rb2.mass_properties().world_com + dp2;
                 pr.local_p1 = point;
