@@ -530,11 +530,22 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
         .1;
     assert_eq!(RobotProfile::parse(stored, "onnx").unwrap(), *a1().profile);
     let ck = out.join("last.safetensors");
+    // Without --robot it runs on its own (bundled) robot; another robot is refused.
+    succeeds(&[
+        "deploy",
+        "--sim",
+        "--policy",
+        ck.to_str().unwrap(),
+        "--duration",
+        "1",
+    ]);
     let e = fails(&[
         "deploy",
         "--sim",
         "--policy",
         ck.to_str().unwrap(),
+        "--robot",
+        "assets/robots/mini_cheetah.toml",
         "--duration",
         "1",
     ]);
@@ -547,6 +558,67 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
         "2",
     ]);
     assert!(e.contains("a1_class"), "{e}");
+}
+
+/// `assets/a1_class.urdf` with every joint limit moved by `delta_rad`, written into `d`.
+fn a1_with_limits_moved(d: &Path, delta_rad: f64) -> PathBuf {
+    let original = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
+    let mut urdf = String::new();
+    let mut moved = 0;
+    let mut rest = original.as_str();
+    // Each `lower="X"` and `upper="X"` attribute, X read and written back moved.
+    while let Some(i) = rest.find(['l', 'u']) {
+        let (head, tail) = rest.split_at(i);
+        urdf += head;
+        let attr = ["lower=\"", "upper=\""]
+            .into_iter()
+            .find(|a| tail.starts_with(a));
+        let Some(attr) = attr else {
+            urdf += &tail[..1];
+            rest = &tail[1..];
+            continue;
+        };
+        let value_end = tail[attr.len()..].find('"').unwrap() + attr.len();
+        let v: f64 = tail[attr.len()..value_end].parse().unwrap();
+        urdf += &format!("{attr}{:.9}", v + delta_rad);
+        moved += 1;
+        rest = &tail[value_end..];
+    }
+    urdf += rest;
+    assert_eq!(moved, 24, "12 joints, lower and upper");
+    let path = d.join(format!("a1_{delta_rad:e}.urdf"));
+    std::fs::write(&path, urdf).unwrap();
+    path
+}
+
+/// A URDF that prints the A1's limits to other digits (here moved in the 7th) is the same
+/// robot to the shipped A1-class policy; one whose limits moved by a milliradian is not.
+#[test]
+fn joint_limits_equal_to_within_their_tolerance_are_the_same_robot() {
+    let d = scratch("a1_limits");
+    let policy =
+        rhyloc::policy::Policy::load(&asset("assets/policies/a1_class_rhy_inc.safetensors"))
+            .unwrap();
+    let profile = asset("assets/robots/a1_class.toml");
+    let load = |delta: f64| {
+        let urdf = a1_with_limits_moved(&d, delta);
+        robot::load(Some(&profile), Some(&urdf)).unwrap()
+    };
+    assert_eq!(policy.spec.mismatch(&load(0.0)), None);
+    for delta in [4e-7, -4e-7] {
+        let m = load(delta);
+        let (lo, _) = m.joint_limits();
+        assert_ne!(
+            lo[0] as f32, policy.spec.joints.q_lower[0],
+            "the limits moved"
+        );
+        assert_eq!(policy.spec.mismatch(&m), None, "moved by {delta}");
+    }
+    let e = policy
+        .spec
+        .mismatch(&load(1e-3))
+        .expect("a milliradian is another robot");
+    assert!(e.contains("joint limits"), "{e}");
 }
 
 /// `assets/robots/mini_cheetah_cs.toml` gives Cheetah-Software's voltage-limited actuator:
@@ -619,6 +691,98 @@ fn every_shipped_config_loads_with_every_bundled_profile() {
     assert!(n >= 10, "{n} configs");
 }
 
+/// Every profile in `assets/robots/` is compiled in with its URDF, and each compiled-in
+/// robot loads as its files on disk do.
+#[test]
+fn the_bundled_robots_are_the_profiles_of_assets_robots() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(asset("assets/robots"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| format!("assets/robots/{}", p.file_name().unwrap().to_str().unwrap()))
+        .collect();
+    on_disk.sort();
+    let mut bundled: Vec<String> = robot::bundled::BUNDLED_ROBOTS
+        .iter()
+        .map(|b| b.profile_name.to_string())
+        .collect();
+    bundled.sort();
+    assert_eq!(bundled, on_disk);
+    for b in &robot::bundled::BUNDLED_ROBOTS {
+        let from_disk = robot::load(Some(&asset(b.profile_name)), None).unwrap();
+        assert_eq!(
+            b.profile,
+            std::fs::read_to_string(asset(b.profile_name)).unwrap()
+        );
+        assert_eq!(b.urdf, std::fs::read_to_string(asset(b.urdf_name)).unwrap());
+        let p = b.parsed_profile().unwrap();
+        let m = b.model(&p).unwrap();
+        assert_eq!(
+            m.joint_limits(),
+            from_disk.joint_limits(),
+            "{}",
+            b.profile_name
+        );
+        assert_eq!(
+            m.total_mass_kg(),
+            from_disk.total_mass_kg(),
+            "{}",
+            b.profile_name
+        );
+        assert!(std::ptr::eq(robot::bundled::for_profile(&p).unwrap(), b));
+    }
+}
+
+/// A policy whose robot profile is not bundled needs that profile or its URDF: without
+/// either it is refused by name; with `--urdf` it runs on its stored profile.
+#[test]
+fn a_policy_on_an_unbundled_profile_needs_its_urdf() {
+    let d = scratch("own_profile");
+    let profile = std::fs::read_to_string(asset("assets/robots/a1_class.toml"))
+        .unwrap()
+        .replace("name = \"a1_class\"", "name = \"my_a1\"")
+        .replace("urdf = \"../a1_class.urdf\"", "urdf = \"a1.urdf\"");
+    std::fs::write(d.join("my_a1.toml"), profile).unwrap();
+    std::fs::copy(asset("assets/a1_class.urdf"), d.join("a1.urdf")).unwrap();
+    let out = d.join("run");
+    succeeds(&[
+        "train",
+        "--config",
+        "configs/quick.toml",
+        "--robot",
+        d.join("my_a1.toml").to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--eval-every",
+        "0",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let ck = out.join("last.safetensors");
+    let deploy = |extra: &[&str]| {
+        let mut a = vec![
+            "deploy",
+            "--sim",
+            "--policy",
+            ck.to_str().unwrap(),
+            "--duration",
+            "1",
+        ];
+        a.extend_from_slice(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let args = deploy(&[]);
+    let e = fails(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        e.contains("my_a1") && e.contains("not bundled") && e.contains("--robot"),
+        "{e}"
+    );
+    let urdf = d.join("a1.urdf");
+    let args = deploy(&["--urdf", urdf.to_str().unwrap()]);
+    succeeds(&args.iter().map(String::as_str).collect::<Vec<_>>());
+}
+
 /// The shipped A1-class policy is the A1-class profile's (so refused on another robot, as
 /// `a_policy_remembers_its_robot_and_refuses_another` checks) and walks on the mock robot:
 /// 5 s at a 1 m/s command, scored from 1 s, between 0.8 and 1.2 m/s of true speed, no fall,
@@ -628,11 +792,10 @@ fn the_shipped_a1_policy_walks_on_its_robot() {
     let policy = "assets/policies/a1_class_rhy_inc.safetensors";
     let p = rhyloc::policy::Policy::load(&asset(policy)).unwrap();
     assert_eq!(p.spec.profile().unwrap(), *a1().profile);
+    // No --robot: the policy's stored profile is the bundled A1-class one.
     let out = succeeds(&[
         "deploy",
         "--sim",
-        "--robot",
-        "assets/robots/a1_class.toml",
         "--policy",
         policy,
         "--command",

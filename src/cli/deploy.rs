@@ -6,7 +6,7 @@ use rhyloc::config::TerrainKind;
 use rhyloc::deploy::{self, StateSource};
 use rhyloc::{Error, report};
 
-use super::{check_range, load_robot};
+use super::{check_range, load_robot_for};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -163,7 +163,6 @@ pub fn run(args: Args) -> Result<(), Error> {
         },
         seed,
     };
-    let model = load_robot(&robot)?;
     let mut opts = opts;
     let (policy, name) = match &opts.policy {
         Some(p) => (rhyloc::policy::Policy::load(p)?, p.display().to_string()),
@@ -172,6 +171,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             rhyloc::bundled::POLICY_NAME.to_string(),
         ),
     };
+    let model = load_robot_for(&robot, &policy)?;
     let trained = policy.trained_commands();
     if !teleop {
         let commands: Vec<(f64, [f32; 3])> = opts

@@ -10,7 +10,7 @@ use rhyloc::policy::Policy;
 use rhyloc::sim::parallel::pinned_pool;
 use rhyloc::{Error, report};
 
-use super::{check_range, load_robot};
+use super::{check_range, load_robot, load_robot_for};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -120,7 +120,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     }
     let checkpoint = checkpoint.expect("clap requires --checkpoint without --run or --sweep");
     let policy = Policy::load(&checkpoint)?;
-    let model = load_robot(&robot)?;
+    let model = load_robot_for(&robot, &policy)?;
     if let Some(why) = policy.spec.mismatch(&model) {
         return Err(Error::invalid(
             "--checkpoint",

@@ -50,6 +50,16 @@ pub fn load_robot(arg: &RobotArg) -> Result<robot::RobotModel, Error> {
     robot::load(arg.robot.as_deref(), arg.urdf.as_deref())
 }
 
+/// The robot to run `policy` on: `--robot` if given, else the profile the policy stores
+/// (on `--urdf`, or its bundled URDF); see [`robot::load_for_policy`].
+pub fn load_robot_for(
+    arg: &RobotArg,
+    policy: &rhyloc::policy::Policy,
+) -> Result<robot::RobotModel, Error> {
+    let trained = policy.spec.profile()?;
+    robot::load_for_policy(&trained, arg.robot.as_deref(), arg.urdf.as_deref())
+}
+
 /// A finite `value` of `flag` in [lo, hi] (`unit` follows the bounds in the message).
 pub fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Error> {
     if value.is_finite() && (lo..=hi).contains(&value) {
@@ -74,6 +84,8 @@ const FLAG_OF_FIELD: &[(&str, &str)] = &[
     ("variants", "--variants"),
     ("out", "--out"),
     ("policy", "--policy"),
+    ("robot", "--robot"),
+    ("urdf", "--urdf"),
     ("plot", "--plot"),
     ("teleop", "--teleop"),
     ("live", "--live"),

@@ -2,6 +2,7 @@
 //! built from a URDF by [`urdf::load`]. Independent of the simulator, so deployment and
 //! kinematics can use it without rapier.
 
+pub mod bundled;
 mod check;
 pub mod dynamics;
 pub mod kinematics;
@@ -55,5 +56,41 @@ pub fn load(
     // The profile's standing height is a claim about its own URDF, not about another.
     profile.check_model(&model, &profile_file, urdf_path.is_none())?;
     model.profile = Arc::new(profile);
+    Ok(model)
+}
+
+/// The robot to run a policy on that was trained on `trained` (the profile its file
+/// stores): with `--robot`, that profile as [`load`] reads it (the caller then refuses one
+/// that disagrees with the policy); without, `trained` itself, on the URDF `--urdf` names
+/// or, for a bundled robot, the URDF compiled in. A profile that is not bundled has no URDF
+/// without `--urdf` (its `urdf` path is relative to a file the policy does not know).
+pub fn load_for_policy(
+    trained: &RobotProfile,
+    profile_path: Option<&Path>,
+    urdf_path: Option<&Path>,
+) -> Result<RobotModel, crate::Error> {
+    if profile_path.is_some() {
+        return load(profile_path, urdf_path);
+    }
+    let file = format!("the policy's robot profile '{}'", trained.name);
+    let mut model = match (urdf_path, bundled::for_profile(trained)) {
+        (Some(u), _) => {
+            let m = urdf::load_with(u, &urdf::Options::of(trained, u))?;
+            trained.check_model(&m, &file, false)?;
+            m
+        }
+        (None, Some(b)) => b.model(trained)?,
+        (None, None) => {
+            return Err(crate::Error::invalid(
+                "robot",
+                format!(
+                    "the policy was trained on robot profile '{}', which is not bundled: give \
+                     that profile with `robot` (or its URDF with `urdf`)",
+                    trained.name
+                ),
+            ));
+        }
+    };
+    model.profile = Arc::new(trained.clone());
     Ok(model)
 }

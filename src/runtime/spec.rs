@@ -138,8 +138,8 @@ impl RuntimeSpec {
                     .map_or_else(|_| "(unreadable)".into(), |p| format!("'{}'", p.name)),
             };
             return Some(format!(
-                "trained with robot profile {}, but the robot given is profile {} ({}): pass \
-                 the policy's robot with --robot",
+                "trained with robot profile {}, but the robot given is profile {} ({}): leave \
+                 out `robot` to run it on its own",
                 name(&self.robot_profile),
                 name(&theirs),
                 model.source
@@ -147,7 +147,12 @@ impl RuntimeSpec {
         }
         let (lo, hi) = model.joint_limits();
         let (lo, hi) = (lo.map(|v| v as f32), hi.map(|v| v as f32));
-        (lo != self.joints.q_lower || hi != self.joints.q_upper).then(|| {
+        let differs = |a: &[f32; NUM_JOINTS], b: &[f32; NUM_JOINTS]| {
+            a.iter()
+                .zip(b)
+                .any(|(x, y)| (x - y).abs() > JOINT_LIMIT_TOLERANCE_RAD)
+        };
+        (differs(&lo, &self.joints.q_lower) || differs(&hi, &self.joints.q_upper)).then(|| {
             format!(
                 "trained on robot '{}' with joint limits {:?} .. {:?}, but {} ('{}') has {:?} .. {:?}",
                 self.robot,
@@ -161,6 +166,10 @@ impl RuntimeSpec {
         })
     }
 }
+
+/// Joint limits closer than this (rad) are the same limit: URDFs written elsewhere print
+/// the same robot's limits to other numbers of digits (0.802851 against 0.80285144).
+pub const JOINT_LIMIT_TOLERANCE_RAD: f32 = 1e-5;
 
 /// What a spec stores of `profile`: nothing for the bundled one (so policies trained on
 /// it keep their bytes), its TOML otherwise.
