@@ -44,10 +44,11 @@ pub struct BenchReport {
     pub physics_step_us_legs_collide_hulls: f64,
     /// Physics steps per second of `robots` trotting robots on one thread.
     pub physics_steps_per_s_one_core: f64,
-    /// The same robots over all cores (one pinned worker per core).
+    /// The same robots over `threads` pinned workers (by default one per core).
     pub physics_steps_per_s_all_cores: f64,
     /// Median over alternating repetitions of all_cores / one_core.
     pub parallel_speedup: f64,
+    /// Workers of the parallel figures (`--threads`; by default the cores available).
     pub threads: usize,
     pub robots: usize,
     pub solver_iterations: usize,
@@ -258,9 +259,15 @@ pub fn as_hulls(model: &RobotModel) -> Result<RobotModel, crate::Error> {
 
 /// Physics steps per second of `robots` trotting robots on one thread and on all cores,
 /// measured in alternation (1, all, 1, all, …) so that both see the same machine load;
-/// returns the medians and the median of the per-pair ratios.
-pub fn throughput(model: &RobotModel, cfg: &SimConfig, robots: usize) -> (f64, f64, f64) {
-    let pools = [parallel::pinned_pool(1), parallel::pinned_pool(0)];
+/// returns the medians and the median of the per-pair ratios. `threads`: the parallel
+/// pool's workers (0: one per core).
+pub fn throughput(
+    model: &RobotModel,
+    cfg: &SimConfig,
+    robots: usize,
+    threads: usize,
+) -> (f64, f64, f64) {
+    let pools = [parallel::pinned_pool(1), parallel::pinned_pool(threads)];
     let mut sims: Vec<Sim> = (0..robots).map(|_| new_sim(model, cfg)).collect();
     let per_sample = (SAMPLE_PERIOD_S / cfg.dt_s).round() as usize;
     let samples = (THROUGHPUT_SECONDS / SAMPLE_PERIOD_S).round() as usize;
@@ -290,8 +297,14 @@ pub fn throughput(model: &RobotModel, cfg: &SimConfig, robots: usize) -> (f64, f
     (median(one), median(all), median(ratio))
 }
 
-/// All figures; `cfg.sim` is used for the simulator figures too.
-pub fn run(model: &RobotModel, full: &Config) -> Result<BenchReport, crate::Error> {
+/// All figures, the parallel ones on `threads` workers (0: one per core); `cfg.sim` is
+/// used for the simulator figures too.
+pub fn run(model: &RobotModel, full: &Config, threads: usize) -> Result<BenchReport, crate::Error> {
+    let threads = if threads == 0 {
+        parallel::available_cores()
+    } else {
+        threads
+    };
     let cfg = &full.sim;
     let trot_us = physics_step_us(model, cfg, Gait::Trot);
     let stand_us = physics_step_us(model, cfg, Gait::Stand);
@@ -301,16 +314,17 @@ pub fn run(model: &RobotModel, full: &Config) -> Result<BenchReport, crate::Erro
     };
     let legs_us = physics_step_us(model, &legs, Gait::Trot);
     let hulls_us = physics_step_us(&as_hulls(model)?, &legs, Gait::Trot);
-    let (one, all, speedup) = throughput(model, cfg, THROUGHPUT_ROBOTS);
+    let (one, all, speedup) = throughput(model, cfg, THROUGHPUT_ROBOTS, threads);
     let env_cfg = Config {
         env: crate::config::EnvConfig {
             num_envs: ENV_COUNT,
+            threads,
             ..full.env.clone()
         },
         ..full.clone()
     };
     let (env_rate, non_physics) = env_steps(model, &env_cfg);
-    let (ppo_update_s, policy_infer_us) = ppo_figures(model, 0);
+    let (ppo_update_s, policy_infer_us) = ppo_figures(model, threads);
     let (video_frame_ms_mp4, video_frame_ms_gif) = video_frame_ms(model, cfg)?;
     Ok(BenchReport {
         physics_step_us: trot_us,
@@ -320,7 +334,7 @@ pub fn run(model: &RobotModel, full: &Config) -> Result<BenchReport, crate::Erro
         physics_steps_per_s_one_core: one,
         physics_steps_per_s_all_cores: all,
         parallel_speedup: speedup,
-        threads: parallel::available_cores(),
+        threads,
         robots: THROUGHPUT_ROBOTS,
         solver_iterations: cfg.solver_iterations,
         env_steps_per_s: env_rate,

@@ -1666,6 +1666,14 @@ fn sweep_writes_runnable_jobs_and_eval_sweep_tabulates_them() {
 }
 
 #[test]
+fn bench_refuses_a_thread_count_out_of_range() {
+    fails_with(
+        &["bench", "--threads", "5000"],
+        "--threads: must be in [0, 1024], got 5000",
+    );
+}
+
+#[test]
 fn sweep_refuses_bad_input_in_one_line() {
     fails_with(
         &[

@@ -16,6 +16,10 @@ pub struct Args {
     /// pipeline); the same physics
     #[arg(long, default_value_t = SimConfig::default().engine)]
     pub engine: Engine,
+    /// Workers of the parallel figures (physics throughput, environments, PPO update);
+    /// 0: one per core
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -26,6 +30,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         robot,
         solver_iterations,
         engine,
+        threads,
         json,
     } = args;
     let model = load_robot(&robot)?;
@@ -34,7 +39,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         ..Config::default()
     };
     cfg.env.pos_scale_rad = model.profile.action.pos_scale_rad;
-    let report = bench::run(&model, &cfg)?;
+    super::check_range("--threads", threads as f64, 0.0, 1024.0, "")?;
+    let report = bench::run(&model, &cfg, threads)?;
     report::print(&report, json);
     Ok(())
 }
