@@ -2,9 +2,15 @@
 //! that a policy trained on one of them runs from any folder without `--robot` (the
 //! policy file stores its profile; [`for_profile`] finds the URDF that goes with it).
 
+use super::model::RobotModel;
 use super::profile::{BUNDLED_PROFILE, BUNDLED_PROFILE_NAME, RobotProfile};
-use super::{BUNDLED_URDF, BUNDLED_URDF_NAME, RobotModel, urdf};
+use super::urdf;
 use crate::error::Error;
+
+/// Where the bundled Mini Cheetah URDF comes from in the source tree (named in messages).
+pub const BUNDLED_URDF_NAME: &str = "assets/mini_cheetah.urdf";
+/// The bundled Mini Cheetah URDF, compiled in.
+pub const BUNDLED_URDF: &str = include_str!("../../assets/mini_cheetah.urdf");
 
 /// A bundled robot: its profile and URDF, each with its path in the source tree.
 pub struct BundledRobot {

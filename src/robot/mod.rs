@@ -19,10 +19,7 @@ pub use layout::{JOINT_ROLES, JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS, NUM_LEGS, Q
 pub use model::{Body, Collider, Foot, Inertial, Joint, Leg, Origin, RobotModel, Shape};
 pub use profile::{CollisionSpec, RobotProfile};
 
-/// Where the bundled Mini Cheetah URDF comes from in the source tree (named in messages).
-pub const BUNDLED_URDF_NAME: &str = "assets/mini_cheetah.urdf";
-/// The bundled Mini Cheetah URDF, compiled in.
-pub const BUNDLED_URDF: &str = include_str!("../../assets/mini_cheetah.urdf");
+pub use bundled::{BUNDLED_URDF, BUNDLED_URDF_NAME};
 
 /// The bundled robot.
 pub fn bundled() -> Result<RobotModel, crate::Error> {
