@@ -500,16 +500,14 @@ fn bad_profiles_end_in_one_line_naming_the_file_and_key() {
     }
 }
 
-#[test]
-fn a_policy_remembers_its_robot_and_refuses_another() {
-    let d = scratch("a1_policy");
-    let out = d.join("run");
+/// One training iteration of `configs/quick.toml` on the robot profile `profile` into `out`.
+fn train_one_iteration(profile: &str, out: &Path) {
     succeeds(&[
         "train",
         "--config",
         "configs/quick.toml",
         "--robot",
-        "assets/robots/a1_class.toml",
+        profile,
         "--iterations",
         "1",
         "--eval-every",
@@ -518,6 +516,13 @@ fn a_policy_remembers_its_robot_and_refuses_another() {
         "--out",
         out.to_str().unwrap(),
     ]);
+}
+
+#[test]
+fn a_policy_remembers_its_robot_and_refuses_another() {
+    let d = scratch("a1_policy");
+    let out = d.join("run");
+    train_one_iteration("assets/robots/a1_class.toml", &out);
     let policy = rhyloc::policy::Policy::load(&out.join("last.safetensors")).unwrap();
     assert_eq!(policy.spec.profile().unwrap(), *a1().profile);
     assert_eq!(policy.spec.joints.q_ref[0], -0.1);
@@ -745,42 +750,26 @@ fn a_policy_on_an_unbundled_profile_needs_its_urdf() {
     std::fs::write(d.join("my_a1.toml"), profile).unwrap();
     std::fs::copy(asset("assets/a1_class.urdf"), d.join("a1.urdf")).unwrap();
     let out = d.join("run");
-    succeeds(&[
-        "train",
-        "--config",
-        "configs/quick.toml",
-        "--robot",
-        d.join("my_a1.toml").to_str().unwrap(),
-        "--iterations",
-        "1",
-        "--eval-every",
-        "0",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    train_one_iteration(d.join("my_a1.toml").to_str().unwrap(), &out);
     let ck = out.join("last.safetensors");
-    let deploy = |extra: &[&str]| {
-        let mut a = vec![
-            "deploy",
-            "--sim",
-            "--policy",
-            ck.to_str().unwrap(),
-            "--duration",
-            "1",
-        ];
-        a.extend_from_slice(extra);
-        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
-    };
-    let args = deploy(&[]);
-    let e = fails(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let ck = ck.to_str().unwrap();
+    let e = fails(&["deploy", "--sim", "--policy", ck, "--duration", "1"]);
     assert!(
         e.contains("my_a1") && e.contains("not bundled") && e.contains("--robot"),
         "{e}"
     );
     let urdf = d.join("a1.urdf");
-    let args = deploy(&["--urdf", urdf.to_str().unwrap()]);
-    succeeds(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let urdf = urdf.to_str().unwrap();
+    succeeds(&[
+        "deploy",
+        "--sim",
+        "--policy",
+        ck,
+        "--duration",
+        "1",
+        "--urdf",
+        urdf,
+    ]);
 }
 
 /// The shipped A1-class policy is the A1-class profile's (so refused on another robot, as
