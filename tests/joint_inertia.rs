@@ -336,6 +336,42 @@ fn the_tree_factorisation_solves_like_a_dense_lu() {
     assert!(!ldl.factorize(&parent, |r, c| indefinite[r][c]));
 }
 
+/// Rows loaded one by one (ancestors nearest first, as the multibody's mass-matrix assembly
+/// writes them) and eliminated in place give the factors the matrix read entry by entry
+/// gives, to the bit, and a factorisation laid out for another tree is laid out again.
+#[test]
+fn rows_loaded_in_place_factorise_as_the_matrix_read_entry_by_entry() {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+    let mut loaded = rapier3d::dynamics::TreeLdl::new();
+    for n in [1, 6, 18, 40] {
+        let (parent, m) = tree_spd(n, &mut rng);
+        let mut read = rapier3d::dynamics::TreeLdl::new();
+        assert!(read.factorize(&parent, |r, c| m[(r, c)] as f32));
+        loaded.prepare(&parent);
+        for k in 0..n {
+            let (row, diag) = loaded.load_row(k);
+            let mut i = parent[k];
+            for entry in row.iter_mut() {
+                *entry = m[(k, i)] as f32;
+                i = parent[i];
+            }
+            assert_eq!(
+                i,
+                usize::MAX,
+                "n = {n}: row {k} covers its ancestors exactly"
+            );
+            *diag = m[(k, k)] as f32;
+        }
+        assert!(loaded.factorize_loaded());
+        let b = nalgebra::DMatrix::<f32>::from_fn(n, 2, |r, c| ((r * 5 + c) % 7) as f32 - 3.0);
+        let (mut x_read, mut x_loaded) = (b.clone(), b);
+        read.solve_mut(&mut x_read);
+        loaded.solve_mut(&mut x_loaded);
+        assert_eq!(x_read, x_loaded, "n = {n}");
+    }
+}
+
 /// Several right-hand sides solved side by side give each column's one-at-a-time solve to
 /// the bit, with zero entries in some columns (which the one-at-a-time solve skips) and
 /// fewer columns than lanes.
