@@ -106,6 +106,46 @@ pub fn round_to(x: f64, decimals: i32) -> f64 {
     (x * s).round() / s
 }
 
+/// Rewrites a CSV file whose header is not `header` (a run resumed by another rhyloc version,
+/// with other columns) under `header`: each row's value of a column both headers name is
+/// kept, a column new in `header` reads `NaN`. Returns the old columns `header` lacks, whose
+/// values are dropped, if it rewrote the file: not when the header is already `header` or
+/// the file is missing.
+pub fn upgrade_csv_header(path: &Path, header: &str) -> Result<Option<Vec<String>>, Error> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    let mut lines = text.lines();
+    let old: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let new: Vec<&str> = header.split(',').collect();
+    if old == new {
+        return Ok(None);
+    }
+    let source: Vec<Option<usize>> = new
+        .iter()
+        .map(|n| old.iter().position(|o| o == n))
+        .collect();
+    let mut out = String::with_capacity(text.len());
+    out.push_str(header);
+    out.push('\n');
+    for line in lines.filter(|l| !l.is_empty()) {
+        let values: Vec<&str> = line.split(',').collect();
+        let row: Vec<&str> = source
+            .iter()
+            .map(|i| i.and_then(|i| values.get(i).copied()).unwrap_or("NaN"))
+            .collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    write_atomic(path, out.as_bytes())?;
+    Ok(Some(
+        old.iter()
+            .filter(|o| !new.contains(o))
+            .map(|o| o.to_string())
+            .collect(),
+    ))
+}
+
 /// Keeps the header and the rows whose first column (an iteration) is at most `iteration`
 /// of a per-iteration CSV file (a resumed run rewrites what came after its checkpoint); a
 /// missing file is left missing.
@@ -126,4 +166,30 @@ pub fn truncate_csv(path: &Path, iteration: usize) -> Result<(), Error> {
         .map(|(_, l)| l)
         .collect();
     write_atomic(path, (kept.join("\n") + "\n").as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_older_header_is_rewritten_by_column_name() {
+        let dir = std::env::temp_dir().join(format!("rhyloc-upgrade-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        // An older version: no `c`, and an `old` column this version dropped.
+        std::fs::write(&path, "iteration,a,old,b\n1,0.5,9,2.0\n2,0.25,8,4.0\n").unwrap();
+        let dropped = upgrade_csv_header(&path, "iteration,a,b,c").unwrap();
+        assert_eq!(dropped, Some(vec!["old".to_string()]));
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "iteration,a,b,c\n1,0.5,2.0,NaN\n2,0.25,4.0,NaN\n"
+        );
+        // Already current, or missing: left alone.
+        assert_eq!(upgrade_csv_header(&path, "iteration,a,b,c").unwrap(), None);
+        let missing = dir.join("none.csv");
+        assert_eq!(upgrade_csv_header(&missing, "iteration").unwrap(), None);
+        assert!(!missing.exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

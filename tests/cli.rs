@@ -233,7 +233,13 @@ fn tensorboard_matches_metrics(dir: &std::path::Path, header: &str) {
 fn learning_columns(d: &std::path::Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let timing = ["wall_s", "samples_per_s", "collect_s", "update_s"];
+    let timing = [
+        "wall_s",
+        "samples_per_s",
+        "collect_s",
+        "update_s",
+        "collect_env_steps_per_s",
+    ];
     text.lines()
         .skip(1)
         .map(|l| {
@@ -340,6 +346,50 @@ fn train_quick_writes_metrics_tracking_and_a_checkpoint_then_resumes() {
         "resumed and uninterrupted runs differ"
     );
     assert_eq!(last_tracking_row(&dir), last_tracking_row(&straight));
+
+    // A metrics.csv written by another version (a column missing, one this version lacks)
+    // is rewritten by column name when the run resumes.
+    let metrics = dir.join("metrics.csv");
+    let text = std::fs::read_to_string(&metrics).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let gone = header
+        .iter()
+        .position(|c| *c == "collect_env_steps_per_s")
+        .unwrap();
+    let older: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let mut v: Vec<&str> = l.split(',').collect();
+            v.remove(gone);
+            v.push(if l.starts_with("iteration") {
+                "old_column"
+            } else {
+                "7"
+            });
+            v.join(",")
+        })
+        .collect();
+    std::fs::write(&metrics, older.join("\n") + "\n").unwrap();
+    succeeds(&[
+        "train",
+        "--resume",
+        last.to_str().unwrap(),
+        "--iterations",
+        "5",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    let text = std::fs::read_to_string(&metrics).unwrap();
+    let lines: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(lines[0], header, "this version's header");
+    assert_eq!(lines.len(), 6);
+    for row in &lines[1..5] {
+        assert_eq!(row.len(), header.len());
+        assert_eq!(row[gone], "NaN", "a column the older file lacked");
+    }
+    let rate: f64 = lines[5][gone].parse().unwrap();
+    assert!(rate > 0.0, "the new row has its figure: {rate}");
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&straight).ok();
 }

@@ -85,6 +85,24 @@ fn io_err(path: &Path, what: &str) -> impl FnOnce(std::io::Error) -> Error {
     }
 }
 
+/// Brings a resumed run's metrics.csv to `header` ([`crate::files::upgrade_csv_header`]),
+/// saying so when it had other columns.
+fn upgrade_metrics_header(metrics: &Path, header: &str) -> Result<(), Error> {
+    if let Some(dropped) = crate::files::upgrade_csv_header(metrics, header)? {
+        let dropped = if dropped.is_empty() {
+            String::new()
+        } else {
+            format!("; dropped: {}", dropped.join(", "))
+        };
+        eprintln!(
+            "rhyloc: {} had another rhyloc version's columns: rewritten under this version's \
+             header (new columns NaN in earlier rows){dropped}",
+            metrics.display()
+        );
+    }
+    Ok(())
+}
+
 fn append(path: &Path, header: &str, row: &str) -> Result<(), Error> {
     let new = !path.exists();
     let mut f = std::fs::OpenOptions::new()
@@ -353,6 +371,8 @@ pub fn train_with(
             Ok(())
         };
     let mut previous_envs: Option<PathBuf> = None;
+    // A resumed run's metrics.csv is brought to this version's columns before its first row.
+    let first_iteration = state.iteration + 1;
 
     while state.iteration < total {
         let it = state.iteration + 1;
@@ -410,6 +430,7 @@ pub fn train_with(
             samples_per_s,
             collect_s,
             update_s,
+            env_steps_per_iteration: steps as f64,
             reward_per_step: reward_sum / n,
             episodes,
             mean_return: mean(ep_ret, episodes),
@@ -422,6 +443,9 @@ pub fn train_with(
             ppo: &now.ppo,
             env: &now.env,
         });
+        if it == first_iteration {
+            upgrade_metrics_header(&metrics, &csv_header(&columns))?;
+        }
         append(&metrics, &csv_header(&columns), &csv_row(&columns))?;
         let mut tb = scalars(&columns);
         let policy = ac.policy(&spec, &cfg, state.iteration, state.env_steps);
@@ -696,6 +720,8 @@ struct IterationFigures<'a> {
     samples_per_s: f64,
     collect_s: f64,
     update_s: f64,
+    /// Environment steps the rollout collected (environments × steps).
+    env_steps_per_iteration: f64,
     reward_per_step: f64,
     episodes: usize,
     mean_return: f64,
@@ -745,6 +771,12 @@ fn metrics_columns(f: &IterationFigures) -> Vec<Column> {
         col("samples_per_s", "perf", f.samples_per_s, Fmt::Fixed(1)),
         col("collect_s", "perf", f.collect_s, Fmt::Fixed(4)),
         col("update_s", "perf", f.update_s, Fmt::Fixed(4)),
+        col(
+            "collect_env_steps_per_s",
+            "perf",
+            f.env_steps_per_iteration / f.collect_s,
+            Fmt::Fixed(1),
+        ),
         col("mean_reward", "train", f.reward_per_step, Fmt::Fixed(6)),
         col("episodes", "train", f.episodes as f64, Fmt::Int),
         col("mean_return", "train", f.mean_return, Fmt::Fixed(4)),
