@@ -56,6 +56,7 @@ pub mod eval;
 pub mod export;
 pub mod files;
 pub mod font;
+pub mod fuzzing;
 pub mod nn;
 pub mod per_role;
 pub mod plot;

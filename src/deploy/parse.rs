@@ -147,7 +147,12 @@ pub fn parse_command(s: &str) -> Result<[f32; 3], Error> {
 /// increasing from 0.
 pub fn read_schedule(path: &Path) -> Result<Vec<TimedCommand>, Error> {
     let text = crate::files::read_text(path, "cannot read schedule")?;
-    let file = path.display().to_string();
+    parse_schedule(&text, &path.display().to_string())
+}
+
+/// [`read_schedule`] of a schedule's text; `file` names it in messages.
+pub fn parse_schedule(text: &str, file: &str) -> Result<Vec<TimedCommand>, Error> {
+    let file = file.to_string();
     let mut out: Vec<TimedCommand> = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();

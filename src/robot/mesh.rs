@@ -67,9 +67,14 @@ pub fn read(path: &Path, scale: [f64; 3]) -> Result<Triangles, String> {
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read it ({e})"))?;
-    let tris = match ext.as_str() {
-        "stl" => read_stl(&bytes)?,
-        "obj" => read_obj(&bytes)?,
+    read_bytes(&bytes, &ext, scale)
+}
+
+/// [`read`] for a file's bytes and its lower-case extension.
+pub fn read_bytes(bytes: &[u8], ext: &str, scale: [f64; 3]) -> Result<Triangles, String> {
+    let tris = match ext {
+        "stl" => read_stl(bytes)?,
+        "obj" => read_obj(bytes)?,
         "dae" => {
             return Err(
                 "COLLADA (.dae) meshes are not read; export the collision mesh as \
@@ -180,6 +185,24 @@ fn hull_of(points: &[rapier3d::parry::math::Vector3]) -> Result<Hull, String> {
 /// Voxels along the longest side when a mesh is split into convex parts.
 pub const DECOMPOSITION_RESOLUTION: u32 = 64;
 
+/// Runs `f`, turning a panic inside it into its message, without the default hook printing
+/// it (the caller reports it as an error). The hook is swapped for the call under a lock;
+/// a panic on another thread meanwhile is not printed either.
+fn quiet_catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static HOOK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _lock = HOOK.lock().unwrap_or_else(|e| e.into_inner());
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    out.map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "a panic without a message".into())
+    })
+}
+
 /// A concave mesh as convex parts (parry's V-HACD: voxelised at
 /// [`DECOMPOSITION_RESOLUTION`], split while a part's concavity exceeds parry's default,
 /// each part the hull of the mesh's own triangles inside it), at most `max_parts`. A part
@@ -195,8 +218,16 @@ pub fn decompose(tris: &Triangles, max_parts: u32) -> Result<Vec<Hull>, String> 
         max_convex_hulls: max_parts,
         ..VHACDParameters::default()
     };
-    let parts: Vec<Hull> = VHACD::decompose(&params, &points, &indices, true)
-        .compute_exact_convex_hulls(&points, &indices)
+    // parry's V-HACD unwraps a convex hull it cannot build (a degenerate part, found by
+    // fuzzing a mesh with one vertex at −2.5e38 m): that is this mesh's error, not a crash.
+    let hulls = quiet_catch(|| {
+        VHACD::decompose(&params, &points, &indices, true)
+            .compute_exact_convex_hulls(&points, &indices)
+    })
+    .map_err(|why| {
+        format!("its convex decomposition failed ({why}); check the mesh for stray vertices")
+    })?;
+    let parts: Vec<Hull> = hulls
         .into_iter()
         .filter_map(|(pts, _)| hull_of(&pts).ok())
         .collect();
