@@ -38,6 +38,19 @@ fn spawn(args: &[&str]) -> Child {
     c.spawn().expect("runs rhyloc")
 }
 
+/// A realtime simulated deploy of 60 s logging to `log`, started by [`spawn`].
+fn spawn_logged_deploy(log: &Path) -> Child {
+    spawn(&[
+        "deploy",
+        "--sim",
+        "--realtime",
+        "--duration",
+        "60",
+        "--log",
+        log.to_str().unwrap(),
+    ])
+}
+
 /// Sends `sig` after [`RUN_FOR`] and returns the exit code, asserting it came within
 /// [`EXIT_WITHIN`], and the stderr.
 fn stop_with(mut child: Child, sig: i32) -> (i32, String) {
@@ -86,15 +99,7 @@ fn deploy_finalises_its_log_on_sigint_and_sigterm() {
     let d = scratch("signals_deploy");
     for (sig, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
         let log = d.join(format!("run_{sig}.mcap"));
-        let child = spawn(&[
-            "deploy",
-            "--sim",
-            "--realtime",
-            "--duration",
-            "60",
-            "--log",
-            log.to_str().unwrap(),
-        ]);
+        let child = spawn_logged_deploy(&log);
         let (got, err) = stop_with(child, sig);
         assert_eq!(got, code, "{err}");
         assert!(err.contains("stopped by SIG"), "{err}");
@@ -154,15 +159,7 @@ fn eval_finalises_its_log_and_its_video_on_sigint() {
 fn a_killed_deploy_leaves_a_log_that_log_recover_finalises() {
     let d = scratch("signals_kill");
     let log = d.join("killed.mcap");
-    let mut child = spawn(&[
-        "deploy",
-        "--sim",
-        "--realtime",
-        "--duration",
-        "60",
-        "--log",
-        log.to_str().unwrap(),
-    ]);
+    let mut child = spawn_logged_deploy(&log);
     std::thread::sleep(RUN_FOR);
     child.kill().unwrap();
     child.wait().unwrap();
