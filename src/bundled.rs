@@ -17,15 +17,14 @@ pub const POLICY: &[u8] = include_bytes!("../assets/policies/rhy_inc.safetensors
 
 /// Where the bench-walk task comes from in the source tree.
 pub const WALK_CONFIG_NAME: &str = "configs/bench_walk.toml";
+/// Where the training recipe (`rhyloc train` without `--config`) comes from in the source tree.
+pub const RECIPE_CONFIG_NAME: &str = "configs/recipe.toml";
 
 /// The configs compiled into the binary, by their path in the source tree: the bench-walk
-/// task and every file a `base =` chain of it may name.
+/// task, the recipe and every file a `base =` chain of them may name.
 pub const CONFIGS: [(&str, &str); 8] = [
     (WALK_CONFIG_NAME, include_str!("../configs/bench_walk.toml")),
-    (
-        "configs/recipe.toml",
-        include_str!("../configs/recipe.toml"),
-    ),
+    (RECIPE_CONFIG_NAME, include_str!("../configs/recipe.toml")),
     ("configs/fast.toml", include_str!("../configs/fast.toml")),
     (
         "configs/rhy_inc.toml",
@@ -57,10 +56,10 @@ pub fn policy() -> Result<Policy, Error> {
     Policy::from_bytes(POLICY, &format!("{POLICY_NAME} (bundled)"))
 }
 
-/// The bench-walk task with `--set` overrides: the config, the text it was read from and
-/// the name messages give it.
-pub fn walk_config(sets: &[String]) -> Result<(Config, String, String), Error> {
-    let chain = Chain::resolve::<Config>(Path::new(WALK_CONFIG_NAME), &read_config)?;
+/// A bundled config ([`WALK_CONFIG_NAME`], [`RECIPE_CONFIG_NAME`]) with `--set` overrides:
+/// the config, the text it was read from and the name messages give it.
+pub fn config(name: &str, sets: &[String]) -> Result<(Config, String, String), Error> {
+    let chain = Chain::resolve::<Config>(Path::new(name), &read_config)?;
     let (cfg, text) = Config::resolve(&chain, sets)?;
     Ok((cfg, text, format!("{} (bundled)", chain.label())))
 }

@@ -35,7 +35,8 @@
 //! - [`export`]: the actor as ONNX with its runtime contract and parity vectors
 //! - [`sweep`]: `rhyloc sweep`: many-seed / weight-noise job lines and a local runner
 //! - [`scenario`]: scripted stand / trot / push / drop runs (`rhyloc sim`);
-//!   [`robot_check`]: a profile's model and a 10 s stand (`rhyloc robot check`)
+//!   [`robot_check`]: a profile's model and a 10 s stand (`rhyloc robot check`);
+//!   [`robot_init`]: a profile written from a URDF (`rhyloc robot init`)
 //! - [`bar`]: the bar a deployable policy has to pass (`eval --bar`, `bar_curve.csv`)
 //! - [`bench`]: `rhyloc bench`; [`bench_walk`]: `rhyloc bench-walk`
 //! - [`tensorboard`]: TensorBoard event files of a training run's curves
@@ -67,6 +68,7 @@ pub mod reward;
 pub mod rhythm;
 pub mod robot;
 pub mod robot_check;
+pub mod robot_init;
 pub mod run_dir;
 pub mod runtime;
 pub mod scenario;

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use cli::{
-    bench, bench_walk, config, deploy, eval, export, log_recover, robot_check, sim, sweep, train,
+    bench, bench_walk, config, deploy, eval, export, log_recover, robot_cmd, sim, sweep, train,
 };
 use rhyloc::Error;
 
@@ -52,8 +52,8 @@ enum Command {
     Bench(bench::Args),
     /// Show a config file resolved (`base =` chain, overrides, robot profile).
     Config(config::Args),
-    /// Check a robot profile: its model and a 10 s stand.
-    Robot(robot_check::Args),
+    /// A robot profile: written from a URDF (init), or checked (its model and a 10 s stand).
+    Robot(robot_cmd::Args),
     /// Recover a log cut short by a hard kill (`log recover FILE`).
     Log(log_recover::Args),
 }
@@ -69,7 +69,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Export(a) => export::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Config(a) => config::run(a),
-        Command::Robot(a) => robot_check::run(a),
+        Command::Robot(a) => robot_cmd::run(a),
         Command::Log(a) => log_recover::run(a),
     }
 }

@@ -414,7 +414,16 @@ fn train_refuses_bad_input_in_one_line() {
         ],
         "--iterations: must be at least 1",
     );
-    fails_with(&["train"], "--config");
+    fails_with(
+        &[
+            "train",
+            "--config",
+            "configs/quick.toml",
+            "--resume",
+            "x.safetensors",
+        ],
+        "--resume",
+    );
     fails_with(
         &[
             "train",
@@ -1945,4 +1954,35 @@ fn deploy_reports_the_rhythm_before_and_during_a_drag_and_plots_it() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["rhythm"]["before_window"].is_null() && v["rhythm"]["run"].is_object());
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `train` without `--config` runs the recipe compiled into the binary, from any folder:
+/// the run's config is the one `--config configs/recipe.toml` gives.
+#[test]
+fn train_without_a_config_runs_the_bundled_recipe() {
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("train_bundled_recipe");
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap();
+    let one = ["--iterations", "1", "--eval-every", "0", "--quiet", "--out"];
+    // In a folder without configs/: only the binary has the recipe.
+    let out = Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+        .arg("train")
+        .args(one)
+        .arg("bundled")
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("training the bundled recipe (configs/recipe.toml)"), "{err}");
+    let from_file = d.join("from_file");
+    let mut args = vec!["train", "--config", "configs/recipe.toml"];
+    args.extend(one);
+    args.push(from_file.to_str().unwrap());
+    succeeds(&args);
+    let load = |p: std::path::PathBuf| rhyloc::config::Config::load(&p).unwrap();
+    assert_eq!(
+        load(d.join("bundled/config.toml")),
+        load(from_file.join("config.toml"))
+    );
 }

@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             let (cfg, text) = Config::load_with_overrides(path, &set)?;
             (cfg, text, path.display().to_string())
         }
-        None => rhyloc::bundled::walk_config(&set)?,
+        None => rhyloc::bundled::config(rhyloc::bundled::WALK_CONFIG_NAME, &set)?,
     };
     cfg.apply_robot(&model.profile, &model, Some(&text), &file)?;
     let r = rhyloc::bench_walk::run(cfg, seed, minutes * 60.0, out, &model)?;

@@ -8,7 +8,7 @@ pub mod deploy;
 pub mod eval;
 pub mod export;
 pub mod log_recover;
-pub mod robot_check;
+pub mod robot_cmd;
 pub mod sim;
 pub mod sweep;
 pub mod train;

@@ -12,8 +12,9 @@ use super::{check_range, load_robot};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Configuration file (configs/*.toml); not with --resume, which uses the checkpoint's
-    #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+    /// Configuration file (configs/*.toml) [default: the bundled recipe, configs/recipe.toml];
+    /// not with --resume, which uses the checkpoint's
+    #[arg(long, conflicts_with = "resume")]
     pub config: Option<PathBuf>,
     /// Override one config key, as KEY=VALUE with a dotted key (env.rg_initial_phases=uniform,
     /// ppo.iterations=300, env.command.vx=[0.3,1.0]); repeatable. The run records the result.
@@ -35,7 +36,7 @@ pub struct Args {
     pub resume: Option<PathBuf>,
     /// Start --config's run from this checkpoint's networks, normaliser and optimiser
     /// (fine-tuning: same mode and layer sizes; iterations and curriculum start afresh)
-    #[arg(long, requires = "config")]
+    #[arg(long, conflicts_with = "resume")]
     pub init: Option<PathBuf>,
     #[command(flatten)]
     pub robot: super::RobotArg,
@@ -53,7 +54,7 @@ pub struct Args {
     /// With --config: if OUT already holds this config's run (OUT/last.safetensors),
     /// resume it, or do nothing if it has reached its iterations; else start afresh.
     /// Makes a job line safe to run again after an interruption (`rhyloc sweep`).
-    #[arg(long = "continue", requires = "config", conflicts_with = "init")]
+    #[arg(long = "continue", conflicts_with_all = ["init", "resume"])]
     pub continue_run: bool,
 }
 
@@ -80,11 +81,10 @@ pub fn run(args: Args) -> Result<(), Error> {
     }
     check_range("--eval-every", eval_every, 0.0, 1e6, " min")?;
     let model = load_robot(&robot)?;
-    let start = match (config, resume) {
-        (Some(c), None) => {
-            let (config, text) = Config::load_with_overrides(&c, &set)?;
+    let start = match resume {
+        None => {
+            let (config, text, file) = fresh_config(config.as_deref(), &set)?;
             let mut config = Box::new(config);
-            let file = c.display().to_string();
             config.apply_robot(&model.profile, &model, Some(&text), &file)?;
             let last = out.join(rhyloc::run_dir::LAST_CHECKPOINT);
             let total = iterations.unwrap_or(config.ppo.iterations);
@@ -122,11 +122,10 @@ pub fn run(args: Args) -> Result<(), Error> {
                 None => Start::Fresh(config),
             }
         }
-        (None, Some(r)) => Start::Resume {
+        Some(r) => Start::Resume {
             from: r,
             overrides: set,
         },
-        _ => unreachable!("clap enforces exactly one of --config and --resume"),
     };
     let out_dir = out.clone();
     let opts = TrainOptions {
@@ -162,6 +161,25 @@ pub fn run(args: Args) -> Result<(), Error> {
         print_bar_summary(&out_dir)?;
     }
     Ok(())
+}
+
+/// The config of a fresh run with its `--set` overrides: `--config`'s file, or without it the
+/// bundled recipe (announced on stderr); with the text it was read from and its name.
+fn fresh_config(
+    path: Option<&std::path::Path>,
+    set: &[String],
+) -> Result<(Config, String, String), Error> {
+    match path {
+        Some(c) => {
+            let (config, text) = Config::load_with_overrides(c, set)?;
+            Ok((config, text, c.display().to_string()))
+        }
+        None => {
+            let name = rhyloc::bundled::RECIPE_CONFIG_NAME;
+            eprintln!("rhyloc: no --config: training the bundled recipe ({name})");
+            rhyloc::bundled::config(name, set)
+        }
+    }
 }
 
 /// The bar curve's summary after a run: when each part of the bar was first met, and the

@@ -81,10 +81,15 @@ impl RobotProfile {
         let names: Vec<&str> = (0..NUM_JOINTS)
             .map(|j| model.joint(j).name.as_str())
             .collect();
-        for key in self.joints.keys() {
-            if !names.contains(&key.as_str()) {
+        let listed = self.joints.keys().map(|k| ("joints.", k.as_str()));
+        let reversed = self
+            .reversed_joints
+            .iter()
+            .map(|k| ("reversed_joints: ", k.as_str()));
+        for (key, name) in listed.chain(reversed) {
+            if !names.contains(&name) {
                 return Err(bad(format!(
-                    "joints.{key}: no such leg joint in {} (its leg joints: {})",
+                    "{key}{name}: no such leg joint in {} (its leg joints: {})",
                     model.source,
                     names.join(", ")
                 )));

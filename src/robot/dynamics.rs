@@ -156,6 +156,7 @@ mod tests {
             source: String::new(),
             urdf_sha256: String::new(),
             inertia_balanced: Vec::new(),
+            inertia_from_collision: Vec::new(),
             trunk: body(Inertial {
                 mass_kg: 1.0,
                 com_m: [0.0; 3],

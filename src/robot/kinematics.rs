@@ -41,6 +41,26 @@ impl Kinematics {
         (pose * self.feet[leg]).coords
     }
 
+    /// Frame of joint `k` (0 ab/ad, 1 hip, 2 knee) of `leg` in the body frame, before its
+    /// own rotation, for the leg's joint angles `q` (rad).
+    fn joint_frame(&self, leg: usize, k: usize, q: [f64; JOINTS_PER_LEG]) -> Isometry3<f64> {
+        let mut pose = Isometry3::identity();
+        for (i, (origin, axis)) in self.legs[leg].iter().enumerate().take(k) {
+            pose = pose * origin * UnitQuaternion::from_axis_angle(axis, q[i]);
+        }
+        pose * self.legs[leg][k].0
+    }
+
+    /// Origin of joint `k` of `leg` in the body frame for the leg's joint angles `q` (rad).
+    pub fn joint_pos_body(&self, leg: usize, k: usize, q: [f64; JOINTS_PER_LEG]) -> Vector3<f64> {
+        self.joint_frame(leg, k, q).translation.vector
+    }
+
+    /// Axis of joint `k` of `leg` in the body frame for the leg's joint angles `q` (rad).
+    pub fn joint_axis_body(&self, leg: usize, k: usize, q: [f64; JOINTS_PER_LEG]) -> Vector3<f64> {
+        self.joint_frame(leg, k, q).rotation * self.legs[leg][k].1.into_inner()
+    }
+
     /// Foot velocity relative to the trunk, in the body frame: J(q) q̇ by central differences.
     pub fn foot_vel_body(
         &self,

@@ -2,15 +2,18 @@
 //! built from a URDF by [`urdf::load`]. Independent of the simulator, so deployment and
 //! kinematics can use it without rapier.
 
+pub mod axes;
 pub mod bundled;
 mod check;
 pub mod compare;
+pub mod detect;
 pub mod dynamics;
 pub mod kinematics;
 pub mod layout;
 pub mod mesh;
 pub mod model;
 pub mod profile;
+pub mod shape_inertia;
 pub mod urdf;
 
 use std::path::Path;

@@ -137,6 +137,9 @@ pub struct RobotModel {
     /// Link inertias replaced because they broke the triangle inequality (profile
     /// `balance_inertia = true`), in the order the links were read.
     pub inertia_balanced: Vec<BalancedInertia>,
+    /// Links whose all-zero inertia was taken from their collision shapes (profile
+    /// `inertia_from_collision = true`), in the order they were read.
+    pub inertia_from_collision: Vec<String>,
     pub trunk: Body,
     pub legs: [Leg; NUM_LEGS],
     /// What the URDF does not say (pose, gains, limits): the bundled Mini Cheetah profile

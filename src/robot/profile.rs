@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::axes::BaseAxes;
 use super::layout::{JOINTS_PER_LEG, LEG_NAMES, NUM_JOINTS};
 use crate::error::Error;
 use crate::per_role::PerRole;
@@ -42,6 +43,23 @@ pub struct RobotProfile {
     /// such a link is refused.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub balance_inertia: bool,
+    /// Links with a mass but an all-zero inertia tensor (PyBullet's Laikago): take the
+    /// inertia from the link's collision shapes at uniform density, about the URDF's centre
+    /// of mass ([`crate::robot::shape_inertia`]), as PyBullet does by default and MuJoCo's
+    /// `inertiafromgeom`; off: such a link is a point mass.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub inertia_from_collision: bool,
+    /// Which of the URDF base link's axes point forward and up, when they are not +x and +z
+    /// (`rhyloc robot init` detects them): the trunk frame is the base frame turned so that
+    /// they do.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<BaseAxes>,
+    /// Leg joints whose URDF axis points against the same role's axis on the other legs
+    /// (PyBullet's Laikago: the right ab/ad joints): rhyloc turns them about the opposite
+    /// axis, so their angles and limits are the URDF's negated, every role shares one axis
+    /// and the left–right mirror holds; a hardware driver negates them back.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reversed_joints: Vec<String>,
     pub pose: Pose,
     pub actuator: ActuatorSpec,
     #[serde(default)]
@@ -328,6 +346,18 @@ impl RobotProfile {
         }
         if let Some(h) = self.base_height_m {
             check_range(file, "base_height_m", h, 0.01, 5.0)?;
+        }
+        if let Some(b) = self.base.filter(|b| !b.is_valid()) {
+            return Err(bad(format!(
+                "base: forward = \"{}\" and up = \"{}\" must be perpendicular axes",
+                b.forward.name(),
+                b.up.name()
+            )));
+        }
+        for (i, name) in self.reversed_joints.iter().enumerate() {
+            if self.reversed_joints[..i].contains(name) {
+                return Err(bad(format!("reversed_joints names '{name}' twice")));
+            }
         }
         check_range(
             file,

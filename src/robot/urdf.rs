@@ -15,6 +15,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+use super::axes::BaseAxes;
 use super::layout::NUM_LEGS;
 use super::mesh;
 use super::model::{
@@ -35,6 +36,17 @@ pub struct Options {
     pub collision: CollisionSpec,
     /// Replace an inertia that breaks the triangle inequality with [`balanced_inertia`].
     pub balance_inertia: bool,
+    /// Take an all-zero link inertia from the link's collision shapes
+    /// ([`RobotProfile::inertia_from_collision`]).
+    pub inertia_from_collision: bool,
+    /// The base link's forward and up axes, when not +x and +z.
+    pub base: Option<BaseAxes>,
+    /// Leg joints turned about their URDF axis negated ([`RobotProfile::reversed_joints`]).
+    pub reversed_joints: Vec<String>,
+    /// A first look at an unknown URDF (`rhyloc robot init`): a continuous joint without
+    /// limits gets [−π, π], a body may have a singular inertia, and the legs keep the
+    /// URDF's order instead of being placed at their corners.
+    pub survey: bool,
 }
 
 impl Options {
@@ -46,6 +58,10 @@ impl Options {
             feet: profile.feet.clone(),
             collision: profile.collision.clone(),
             balance_inertia: profile.balance_inertia,
+            inertia_from_collision: profile.inertia_from_collision,
+            base: profile.base,
+            reversed_joints: profile.reversed_joints.clone(),
+            survey: false,
         }
     }
 }
@@ -236,6 +252,9 @@ struct Builder<'a> {
     robot_name: &'a str,
     /// Link inertias replaced so far ([`Options::balance_inertia`]).
     balanced: RefCell<Vec<BalancedInertia>>,
+    /// Links whose inertia came from their collision shapes so far
+    /// ([`Options::inertia_from_collision`]).
+    from_collision: RefCell<Vec<String>>,
     opts: &'a Options,
 }
 
@@ -279,6 +298,7 @@ impl<'a> Builder<'a> {
             robot_name: &robot.name,
             opts,
             balanced: RefCell::new(Vec::new()),
+            from_collision: RefCell::new(Vec::new()),
         }
     }
 
@@ -447,8 +467,10 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    /// Collects `start` and every link hanging below it on fixed joints into one body.
-    fn merge(&self, start: &'a str) -> Result<Merged<'a>, Error> {
+    /// Collects `start` and every link hanging below it on fixed joints into one body whose
+    /// frame is `start`'s turned by `frame_in_link` (the identity but for the trunk of a base
+    /// with other axes).
+    fn merge(&self, start: &'a str, frame_in_link: Isometry3<f64>) -> Result<Merged<'a>, Error> {
         let mut m = Merged {
             link: start,
             mass: MassAcc::default(),
@@ -457,7 +479,7 @@ impl<'a> Builder<'a> {
             fixed: Vec::new(),
             link_poses: Vec::new(),
         };
-        let mut stack: Vec<(&'a str, Isometry3<f64>)> = vec![(start, Isometry3::identity())];
+        let mut stack: Vec<(&'a str, Isometry3<f64>)> = vec![(start, frame_in_link)];
         while let Some((name, pose)) = stack.pop() {
             let link = self.links[name];
             m.link_poses.push((name, pose));
@@ -506,6 +528,14 @@ impl<'a> Builder<'a> {
         }
         let i = inertia_matrix(&link.inertial.inertia);
         if m > 0.0
+            && self.opts.inertia_from_collision
+            && i == Matrix3::zeros()
+            && let Some(derived) = self.inertia_from_shapes(link)?
+        {
+            self.from_collision.borrow_mut().push(link.name.clone());
+            return Ok(std::borrow::Cow::Owned(derived));
+        }
+        if m > 0.0
             && let Some(why) = inertia_violation(&i, false)
         {
             if self.opts.balance_inertia
@@ -533,13 +563,41 @@ impl<'a> Builder<'a> {
         Ok(std::borrow::Cow::Borrowed(&link.inertial))
     }
 
+    /// `link`'s inertial with the inertia of its collision shapes at uniform density
+    /// scaled to its mass, about its own centre of mass and in its inertial frame; `None`
+    /// when it has no collision volume.
+    fn inertia_from_shapes(
+        &self,
+        link: &urdf_rs::Link,
+    ) -> Result<Option<urdf_rs::Inertial>, Error> {
+        let mut parts = Vec::new();
+        for c in &link.collision {
+            for shape in self.shapes(&c.geometry, &link.name)? {
+                parts.push((shape, iso(&c.origin)));
+            }
+        }
+        let Some(solid) = super::shape_inertia::of_placed(&parts) else {
+            return Ok(None);
+        };
+        let mut inertial = link.inertial.clone();
+        let r = iso(&inertial.origin).rotation.to_rotation_matrix();
+        let i = r.matrix().transpose()
+            * solid.inertia
+            * r.matrix()
+            * (inertial.mass.value / solid.volume_m3);
+        let t = &mut inertial.inertia;
+        (t.ixx, t.iyy, t.izz) = (i[(0, 0)], i[(1, 1)], i[(2, 2)]);
+        (t.ixy, t.ixz, t.iyz) = (i[(0, 1)], i[(0, 2)], i[(1, 2)]);
+        Ok(Some(inertial))
+    }
+
     /// The simulated body of a merged link group; a moving body's inertia about its
     /// centre of mass must be positive definite (a rigid body with a zero principal moment
     /// has no defined rotation about that axis).
     fn body(&self, m: &Merged) -> Result<Body, Error> {
         let inertial = m.mass.finish();
         let i = Matrix3::from_fn(|r, c| inertial.inertia[r][c]);
-        if let Some(why) = inertia_violation(&i, true) {
+        if let Some(why) = inertia_violation(&i, true).filter(|_| !self.opts.survey) {
             return Err(self.err(format!(
                 "link '{}' (with the links fixed to it): {why}",
                 m.link
@@ -556,6 +614,7 @@ impl<'a> Builder<'a> {
         let given = self.opts.joint_limits.get(&j.name);
         match (&j.joint_type, given) {
             (urdf_rs::JointType::Revolute, _) | (urdf_rs::JointType::Continuous, Some(_)) => {}
+            (urdf_rs::JointType::Continuous, None) if self.opts.survey => {}
             (urdf_rs::JointType::Continuous, None) => {
                 return Err(self.err(format!(
                     "joint '{}' is continuous: give its limits in the robot profile \
@@ -583,10 +642,11 @@ impl<'a> Builder<'a> {
                 j.name
             )));
         }
+        let s = if self.reversed(j) { -1.0 / n } else { 1.0 / n };
         Ok(Joint {
             name: j.name.clone(),
             origin: origin_of(&(parent_pose * iso(&j.origin))),
-            axis: [a.x / n, a.y / n, a.z / n],
+            axis: [a.x * s, a.y * s, a.z * s],
             lower_rad: lo,
             upper_rad: hi,
             effort_nm: j.limit.effort,
@@ -679,16 +739,27 @@ impl<'a> Builder<'a> {
             })
     }
 
-    /// A leg joint's limits: the URDF's, or the profile's for a continuous joint, or the
-    /// profile's narrowing a revolute joint's (never widening them).
+    /// Whether the profile reverses joint `j`.
+    fn reversed(&self, j: &urdf_rs::Joint) -> bool {
+        self.opts.reversed_joints.contains(&j.name)
+    }
+
+    /// A leg joint's limits (rhyloc's sign: negated for a reversed joint): the URDF's, or
+    /// the profile's for a continuous joint, or the profile's narrowing a revolute joint's
+    /// (never widening them); a survey's continuous joint without them: [−π, π].
     fn limits_of(
         &self,
         j: &urdf_rs::Joint,
         given: Option<&LimitSpec>,
     ) -> Result<(f64, f64), Error> {
-        let urdf = (j.limit.lower, j.limit.upper);
+        let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
+        let urdf = match (self.reversed(j), continuous) {
+            (_, true) => (-std::f64::consts::PI, std::f64::consts::PI),
+            (true, false) => (-j.limit.upper, -j.limit.lower),
+            (false, false) => (j.limit.lower, j.limit.upper),
+        };
         let Some(g) = given else { return Ok(urdf) };
-        if matches!(j.joint_type, urdf_rs::JointType::Continuous) {
+        if continuous {
             return Ok((g.lower_rad, g.upper_rad));
         }
         if g.lower_rad < urdf.0 || g.upper_rad > urdf.1 {
@@ -707,7 +778,8 @@ impl<'a> Builder<'a> {
         let root = self.root.ok_or_else(|| {
             self.err("expected exactly one root link (a link that is no joint's child)".into())
         })?;
-        let trunk = self.merge(root)?;
+        let base = self.opts.base.unwrap_or(BaseAxes::STANDARD).to_trunk();
+        let trunk = self.merge(root, Isometry3::from_parts(Default::default(), base.into()))?;
         if trunk.exits.len() != NUM_LEGS {
             let names: Vec<&str> = trunk.exits.iter().map(|(j, _)| j.name.as_str()).collect();
             return Err(self.err(format!(
@@ -716,10 +788,11 @@ impl<'a> Builder<'a> {
             )));
         }
         let mut slots: [Option<Leg>; NUM_LEGS] = Default::default();
-        for (abad, pose) in &trunk.exits {
+        for (i, (abad, pose)) in trunk.exits.iter().enumerate() {
             let leg = self.leg(abad, pose)?;
             let [x, y, _] = leg.joints[0].origin.xyz_m;
             let slot = match (x > 0.0, y < 0.0) {
+                _ if self.opts.survey => i,
                 (true, true) => 0,
                 (true, false) => 1,
                 (false, true) => 2,
@@ -745,6 +818,7 @@ impl<'a> Builder<'a> {
             source: self.file.to_string(),
             urdf_sha256: String::new(),
             inertia_balanced: self.balanced.take(),
+            inertia_from_collision: self.from_collision.take(),
             trunk: trunk_body,
             legs,
             profile: Arc::new(RobotProfile::bundled()),
@@ -760,7 +834,7 @@ impl<'a> Builder<'a> {
         loop {
             joints.push(self.revolute(joint, &parent_pose)?);
             let child = self.link(&joint.child.link, &joint.name)?;
-            let m = self.merge(&child.name)?;
+            let m = self.merge(&child.name, Isometry3::identity())?;
             if m.mass.mass <= 0.0 {
                 return Err(self.err(format!(
                     "link '{}' (moved by joint '{}') has no mass",
