@@ -181,6 +181,18 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
         .unwrap_or_else(|| panic!("{r:?}"));
     assert!(e.t_s >= 1.1 - 1e-9 && e.t_s < 1.15, "{e:?}");
     assert_eq!(r.safe_mode_events, 1, "latched: one event");
+    // A corrupt frame (NaN) is refused when it reaches the loop, after the latency.
+    let r = deploy::run_sim(&opts(&p, &["nan-frame:FR_knee@1"], 3.0), &m).unwrap();
+    let e = &r.safe_mode[0];
+    assert!(
+        e.reason.contains("non-finite") && e.t_s >= 1.01 && e.t_s < 1.05,
+        "{r:?}"
+    );
+    // A motor that stops answering is the driver's fault at once.
+    let r = deploy::run_sim(&opts(&p, &["motor-silent:RL_hip@1"], 3.0), &m).unwrap();
+    let e = &r.safe_mode[0];
+    assert!(e.reason.contains("motor RL_hip does not answer"), "{r:?}");
+    assert!((1.0..1.011).contains(&e.t_s), "{e:?}");
     // A 100 ms latency spike makes the frames stale: safe mode, said why.
     let r = deploy::run_sim(&opts(&p, &["latency-spike:100@1"], 3.0), &m).unwrap();
     assert!(
@@ -189,6 +201,63 @@ fn faults_never_crash_the_loop_and_latch_the_safe_mode_with_a_reason() {
             .is_some_and(|e| e.reason.contains("stale") && e.t_s >= 1.0 && e.t_s < 1.1),
         "{r:?}"
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The soak, a minute of it: `deploy --sim --random-faults 6 --rearm-after 2 --log F`.
+/// Every kind of fault comes, each ends in safe mode with its own reason, the operator's
+/// re-arm starts the loop again after each, the process exits 0 (no panic), the log reads
+/// back whole, and the resident memory stays within 25 % of where it started.
+#[test]
+fn a_minute_of_random_faults_each_caught_and_rearmed_with_the_log_whole() {
+    let dir = tmp("soak");
+    let log = dir.join("soak.mcap");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rhyloc"))
+        .args([
+            "deploy",
+            "--sim",
+            "--duration",
+            "60",
+            "--random-faults",
+            "6",
+        ])
+        .args(["--rearm-after", "2", "--seed", "5", "--json", "--log"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = &r["faults"];
+    let kinds = f["by_kind"].as_array().unwrap();
+    assert_eq!(kinds.len(), 5);
+    let injected: u64 = kinds.iter().map(|k| k["injected"].as_u64().unwrap()).sum();
+    assert_eq!(injected, 6, "{f}");
+    for k in kinds {
+        assert!(k["injected"].as_u64().unwrap() >= 1, "{f}");
+        assert_eq!(k["injected"], k["caught"], "{f}");
+    }
+    let entries = r["safe_mode_events"].as_u64().unwrap();
+    assert_eq!(entries, 6, "one entry per fault: {r}");
+    assert!(r["rearms"].as_u64().unwrap() >= entries - 1, "{r}");
+    let rss = f["rss_kb"].as_array().unwrap();
+    let (first, last) = (
+        rss[0][1].as_f64().unwrap(),
+        rss.last().unwrap()[1].as_f64().unwrap(),
+    );
+    assert!(last < 1.25 * first, "resident memory {first} → {last} kB");
+    let bytes = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finalised log");
+    let counted = summary.stats.expect("statistics").message_count;
+    let mut streamed = 0usize;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        m.expect("a complete message");
+        streamed += 1;
+    }
+    assert_eq!(streamed as u64, counted);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -70,9 +70,18 @@ pub struct Args {
     /// [default: 1]
     #[arg(long)]
     pub score_from: Option<f64>,
-    /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T] (repeatable)
+    /// Inject a fault: imu-drop:P, encoder-stuck:JOINT[@T], latency-spike:MS[@T],
+    /// nan-frame:JOINT[@T], motor-silent:JOINT[@T] (repeatable)
     #[arg(long)]
     pub fault: Vec<String>,
+    /// Inject N random faults a minute (at most 6): the five kinds in turn, one per slot of
+    /// 60 / N s, drawn from --seed; the JSON's `faults` says what each kind did
+    #[arg(long, value_name = "N")]
+    pub random_faults: Option<f64>,
+    /// The operator re-arms a latched safe mode after S seconds in it: the mock robot is
+    /// set back on its feet and the loop starts again from its safe hold
+    #[arg(long, value_name = "S")]
+    pub rearm_after: Option<f64>,
     /// Where the policy's velocity and orientation come from: the Kalman filter, or
     /// the simulator's truth (a perfect estimator, to tell estimator error from policy error)
     #[arg(long, value_enum, default_value = "kalman")]
@@ -90,6 +99,25 @@ pub struct Args {
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,
+}
+
+/// The faults of `--fault` and `--random-faults N` over `duration_s`, drawn from `seed`.
+fn faults_of(
+    fault: &[String],
+    random_faults: Option<f64>,
+    duration_s: f64,
+    seed: u64,
+) -> Result<Vec<deploy::mock::Fault>, Error> {
+    let mut faults: Vec<deploy::mock::Fault> = fault
+        .iter()
+        .map(|f| deploy::parse_fault(f))
+        .collect::<Result<_, _>>()?;
+    if let Some(n) = random_faults {
+        let max = deploy::soak::MAX_FAULTS_PER_MIN;
+        check_range("--random-faults", n, 0.01, max, " per minute")?;
+        faults.extend(deploy::soak::random_schedule(n, duration_s, seed));
+    }
+    Ok(faults)
 }
 
 /// `--duration` without `--teleop` (s).
@@ -116,6 +144,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         plot,
         score_from,
         fault,
+        random_faults,
+        rearm_after,
         estimator,
         seed,
         robot,
@@ -128,6 +158,10 @@ pub fn run(args: Args) -> Result<(), Error> {
         DEFAULT_DURATION_S
     });
     check_range("--duration", duration, 0.1, 3600.0, " s")?;
+    let faults = faults_of(&fault, random_faults, duration, seed)?;
+    if let Some(s) = rearm_after {
+        check_range("--rearm-after", s, 0.1, 60.0, " s")?;
+    }
     if let Some(s) = score_from {
         check_range("--score-from", s, 0.0, duration, " s")?;
     }
@@ -155,15 +189,13 @@ pub fn run(args: Args) -> Result<(), Error> {
             score_from_s: score_from,
             operator: None,
             live_addr: live,
+            rearm_after_s: rearm_after,
         },
         world: deploy::mock::MockWorld {
             terrain,
             friction,
             drag,
-            faults: fault
-                .iter()
-                .map(|f| deploy::parse_fault(f))
-                .collect::<Result<_, _>>()?,
+            faults,
             sensors: deploy::mock::MockSensors::default(),
             seed,
         },

@@ -62,6 +62,14 @@ pub trait Driver {
     fn write(&mut self, cmd: &[MotorCommand; NUM_JOINTS]) -> Result<(), DriverFault>;
     /// Waits for (hardware) or simulates (mock) one control period of `dt_s`.
     fn advance(&mut self, dt_s: f64) -> Result<(), DriverFault>;
+    /// The operator's re-arm after a latched safe mode: the robot has been set standing and
+    /// the loop may start again from its safe state. The mock puts its robot back on its
+    /// feet; a driver that cannot be re-armed from the loop refuses (the default).
+    fn rearm(&mut self) -> Result<(), DriverFault> {
+        Err(DriverFault(
+            "this driver cannot be re-armed from the loop: restart the run".into(),
+        ))
+    }
     /// What really happened, if this driver knows (a simulated robot); `None` on hardware.
     fn ground_truth(&self) -> Option<&dyn GroundTruth> {
         None

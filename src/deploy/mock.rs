@@ -65,19 +65,68 @@ impl MockSensors {
     }
 }
 
-/// A fault to inject (`--fault`).
+/// A fault to inject (`--fault`, `--random-faults`), each from `at_s` for `for_s` (s of
+/// driver time; `f64::INFINITY` for the rest of the run).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Fault {
     /// Each frame loses its IMU sample with this probability.
-    ImuDrop { probability: f64 },
-    /// From `at_s` on, joint `joint`'s encoder repeats its last value (q̇ reads 0).
-    EncoderStuck { joint: usize, at_s: f64 },
-    /// From `at_s` for `for_s`, frames arrive `extra_ms` later than usual.
+    ImuDrop {
+        probability: f64,
+        at_s: f64,
+        for_s: f64,
+    },
+    /// Joint `joint`'s encoder repeats the value it had when the fault began (q̇ reads 0).
+    EncoderStuck { joint: usize, at_s: f64, for_s: f64 },
+    /// Frames arrive `extra_ms` later than usual.
     LatencySpike {
         extra_ms: f64,
         at_s: f64,
         for_s: f64,
     },
+    /// Frames carry NaN for joint `joint`'s angle and the IMU's rates (a corrupt message).
+    NanFrame { joint: usize, at_s: f64, for_s: f64 },
+    /// Motor `joint` stops answering: its commands are not applied (it goes limp) and the
+    /// driver reports the missing reply on every read.
+    MotorSilent { joint: usize, at_s: f64, for_s: f64 },
+}
+
+/// The fault kinds, as `--fault` and the soak report name them.
+pub const FAULT_KINDS: [&str; 5] = [
+    "imu-drop",
+    "encoder-stuck",
+    "latency-spike",
+    "nan-frame",
+    "motor-silent",
+];
+
+impl Fault {
+    /// Its kind, one of [`FAULT_KINDS`].
+    pub fn kind(&self) -> &'static str {
+        FAULT_KINDS[match self {
+            Fault::ImuDrop { .. } => 0,
+            Fault::EncoderStuck { .. } => 1,
+            Fault::LatencySpike { .. } => 2,
+            Fault::NanFrame { .. } => 3,
+            Fault::MotorSilent { .. } => 4,
+        }]
+    }
+
+    /// When it begins and how long it lasts (s).
+    pub fn window_s(&self) -> (f64, f64) {
+        match *self {
+            Fault::ImuDrop { at_s, for_s, .. }
+            | Fault::EncoderStuck { at_s, for_s, .. }
+            | Fault::LatencySpike { at_s, for_s, .. }
+            | Fault::NanFrame { at_s, for_s, .. }
+            | Fault::MotorSilent { at_s, for_s, .. } => (at_s, for_s),
+        }
+    }
+
+    /// Whether it is on at driver time `t_s`.
+    pub fn active(&self, t_s: f64) -> bool {
+        let (at, len) = self.window_s();
+        t_s >= at && t_s < at + len
+    }
 }
 
 /// A sustained force on the base (world frame), like the paper's rope test (Fig. 7).
@@ -137,7 +186,10 @@ pub struct MockDriver {
     history: VecDeque<Sample>,
     /// Physics steps over which the accelerometer averages (one control period).
     accel_window: usize,
-    stuck: Option<(usize, f32)>,
+    /// The standing pose a re-arm puts the robot in (rad).
+    q_stand: [f32; NUM_JOINTS],
+    /// Each stuck encoder's frozen reading, while its fault lasts.
+    stuck: [Option<f32>; NUM_JOINTS],
     truth: RobotState,
 }
 
@@ -161,7 +213,8 @@ impl MockDriver {
         Ok(MockDriver::new(sim, world))
     }
 
-    /// The mock around `sim` as it is now.
+    /// The mock around `sim` as it is now; a re-arm stands the robot in its joint targets
+    /// of now.
     pub fn new(sim: Sim, world: MockWorld) -> Self {
         let MockWorld {
             sensors,
@@ -190,6 +243,7 @@ impl MockDriver {
         let gyro_bias = bias(sensors.gyro_bias_rad_s);
         let accel_bias = bias(sensors.accel_bias_m_s2);
         let truth = sim.state();
+        let q_stand = *sim.q_target();
         let mut m = MockDriver {
             sim,
             sensors,
@@ -201,7 +255,8 @@ impl MockDriver {
             accel_bias,
             history: VecDeque::new(),
             accel_window: 20,
-            stuck: None,
+            q_stand,
+            stuck: [None; NUM_JOINTS],
             truth,
         };
         m.record();
@@ -234,15 +289,23 @@ impl MockDriver {
             .faults
             .iter()
             .map(|f| match *f {
-                Fault::LatencySpike {
-                    extra_ms,
-                    at_s,
-                    for_s,
-                } if now >= at_s && now < at_s + for_s => extra_ms,
+                Fault::LatencySpike { extra_ms, .. } if f.active(now) => extra_ms,
                 _ => 0.0,
             })
             .sum();
         self.latency_s + extra_ms * 1e-3
+    }
+
+    /// Whether motor `j` is not answering at driver time `t_s`.
+    fn motor_silent(&self, j: usize, t_s: f64) -> bool {
+        self.faults
+            .iter()
+            .any(|f| matches!(*f, Fault::MotorSilent { joint, .. } if joint == j) && f.active(t_s))
+    }
+
+    /// The first motor not answering at `t_s`.
+    fn silent_motor(&self, t_s: f64) -> Option<usize> {
+        (0..NUM_JOINTS).find(|&j| self.motor_silent(j, t_s))
     }
 
     fn noise(&mut self, a: f64) -> f32 {
@@ -261,6 +324,12 @@ impl Driver for MockDriver {
 
     fn read(&mut self) -> Result<Option<SensorFrame>, DriverFault> {
         let now = self.now_s();
+        if let Some(j) = self.silent_motor(now) {
+            return Err(DriverFault(format!(
+                "motor {} does not answer",
+                crate::runtime::spec::joint_names()[j]
+            )));
+        }
         let want = now - self.current_latency_s(now);
         // The newest sample at least `latency` old; before the run the robot stood as it
         // started, so early reads get the first sample.
@@ -279,17 +348,28 @@ impl Driver for MockDriver {
         }
         let faults = self.faults.clone();
         let mut imu_lost = false;
-        for f in &faults {
+        let mut corrupt = false;
+        let mut stuck_now = [false; NUM_JOINTS];
+        for f in faults.iter().filter(|f| f.active(s.t_s)) {
             match *f {
-                Fault::ImuDrop { probability } => {
+                Fault::ImuDrop { probability, .. } => {
                     imu_lost |= self.rng.random_bool(probability.clamp(0.0, 1.0));
                 }
-                Fault::EncoderStuck { joint, at_s } if s.t_s >= at_s => {
-                    let v = *self.stuck.get_or_insert((joint, q[joint]));
-                    q[v.0] = v.1;
-                    qd[v.0] = 0.0;
+                Fault::EncoderStuck { joint, .. } => {
+                    q[joint] = *self.stuck[joint].get_or_insert(q[joint]);
+                    qd[joint] = 0.0;
+                    stuck_now[joint] = true;
+                }
+                Fault::NanFrame { joint, .. } => {
+                    q[joint] = f32::NAN;
+                    corrupt = true;
                 }
                 _ => {}
+            }
+        }
+        for (j, v) in self.stuck.iter_mut().enumerate() {
+            if !stuck_now[j] {
+                *v = None;
             }
         }
         let imu = (!imu_lost).then(|| {
@@ -300,7 +380,10 @@ impl Driver for MockDriver {
             let (ab, gb) = (self.accel_bias, self.gyro_bias);
             let mut n3 = |a: f64| Vector::new(self.noise(a), self.noise(a), self.noise(a));
             let accel = specific + ab + n3(sn.accel_noise_m_s2);
-            let gyro = s.truth.base_ang_vel_body + gb + n3(sn.gyro_noise_rad_s);
+            let mut gyro = s.truth.base_ang_vel_body + gb + n3(sn.gyro_noise_rad_s);
+            if corrupt {
+                gyro = Vector::splat(f32::NAN);
+            }
             let tilt = n3(sn.orientation_noise_rad);
             let rot = s.rot * sim::Rotation::from_scaled_axis(tilt);
             ImuSample {
@@ -326,13 +409,38 @@ impl Driver for MockDriver {
         }) {
             return Err(DriverFault("motor command is not finite".into()));
         }
-        self.sim.set_motor_commands(&cmd.map(|c| MotorGains {
+        let silent: Vec<usize> = (0..NUM_JOINTS)
+            .filter(|&j| self.motor_silent(j, self.now_s()))
+            .collect();
+        let mut gains = cmd.map(|c| MotorGains {
             q_des: c.q_des,
             qd_des: c.qd_des,
             kp: c.kp,
             kd: c.kd,
             tau_ff: c.tau_ff,
-        }));
+        });
+        for j in silent {
+            // A motor that does not answer takes no command: no torque.
+            gains[j] = MotorGains {
+                kp: 0.0,
+                kd: 0.0,
+                tau_ff: 0.0,
+                ..gains[j]
+            };
+        }
+        self.sim.set_motor_commands(&gains);
+        Ok(())
+    }
+
+    fn rearm(&mut self) -> Result<(), DriverFault> {
+        // The operator sets the robot back on its feet where it lies, facing its heading.
+        let s = self.sim.state();
+        let heading = s.base_rot_world * Vector::X;
+        let yaw = heading.y.atan2(heading.x);
+        let q_ref = self.q_stand;
+        self.sim
+            .reset(s.base_pos_world_m, yaw, &q_ref, sim::RESET_CLEARANCE_M);
+        self.record();
         Ok(())
     }
 

@@ -9,6 +9,7 @@
 //! - [`period`]: what one control period did, the estimate acted on, a safe-mode entry
 //! - [`parse`]: command-line values and schedule files
 //! - [`rhythm_stats`]: the RG in stance and swing, swing and flight shares, `--plot`
+//! - [`soak`]: a random fault schedule and what each fault did (`--random-faults`)
 //!
 //! The 100 Hz loop ([`run`]): read → check → estimate → observation → actor mean → rhythm
 //! → q̂ → motor commands → write, with the observation and the action handled by the same
@@ -22,6 +23,7 @@ pub mod parse;
 pub mod period;
 pub mod rhythm_stats;
 pub mod safety;
+pub mod soak;
 pub mod state;
 pub mod teleop;
 
@@ -88,6 +90,10 @@ pub struct LoopOptions {
     pub operator: Option<std::sync::Arc<teleop::LiveCommand>>,
     /// Serve the log's channels live to Foxglove at `HOST:PORT` (`--live`).
     pub live_addr: Option<String>,
+    /// The operator re-arms a latched safe mode after this long in it (s; `--rearm-after`):
+    /// the driver sets the robot up standing and the loop starts again from its safe hold,
+    /// with a fresh checker, estimator and policy state. `None`: the latch holds to the end.
+    pub rearm_after_s: Option<f64>,
 }
 
 impl LoopOptions {
@@ -107,6 +113,7 @@ impl LoopOptions {
             score_from_s: SCORE_FROM_S,
             operator: None,
             live_addr: None,
+            rearm_after_s: None,
         }
     }
 }
@@ -141,15 +148,20 @@ pub struct DeploySummary {
     /// The RG's frequency in stance and swing, the swing share and the flight share, over
     /// the run, before the marked window (`--drag`) and in it.
     pub rhythm: RhythmReport,
-    /// How many times the safe mode was entered: 0 or 1, the damping state being latched.
+    /// How many times the safe mode was entered: 0 or 1, the damping state being latched,
+    /// unless the operator re-arms it (`--rearm-after`).
     pub safe_mode_events: usize,
-    /// The entry, with its time and reason (a list for the JSON's readers: at most one).
+    /// The entries, with their times and reasons.
     pub safe_mode: Vec<SafeModeEvent>,
+    /// Re-arms of a latched safe mode (`--rearm-after`).
+    pub rearms: usize,
     pub imu_frames_dropped: u32,
     pub frames_missing_or_stale: u32,
     pub latency_ms: Option<f64>,
     pub fell: Option<bool>,
     pub log: Option<PathBuf>,
+    /// With injected faults: what each kind did, the entries by reason, resident memory.
+    pub faults: Option<soak::FaultReport>,
 }
 
 /// `rhyloc deploy --sim`: the policy on the mock robot; returns the summary (the log, if
@@ -192,9 +204,19 @@ pub fn simulate(
     if let Some(url) = log.as_ref().and_then(McapLog::live_url) {
         eprintln!("rhyloc deploy: live on {url} (Foxglove: Open connection)");
     }
+    let mut rss: Vec<[f64; 2]> = soak::rss_kb()
+        .map(|kb| [0.0, kb as f64])
+        .into_iter()
+        .collect();
     let mut summary = run(&mut drv, policy, model, runtime, run_opts, |p| {
         if let Some(l) = log.as_mut() {
             log::write_period(l, p);
+        }
+        let next = rss.last().map_or(0.0, |r| r[0]) + soak::RSS_EVERY_S;
+        if p.t_s >= next
+            && let Some(kb) = soak::rss_kb()
+        {
+            rss.push([p.t_s, kb as f64]);
         }
     })
     .map_err(|e| match e {
@@ -204,6 +226,13 @@ pub fn simulate(
         other => other,
     })?;
     summary.log = log.map(McapLog::finish).transpose()?.flatten();
+    if !world.faults.is_empty() {
+        if let Some(kb) = soak::rss_kb() {
+            rss.push([summary.duration_s, kb as f64]);
+        }
+        let s = &summary;
+        summary.faults = Some(soak::report(&world.faults, &s.safe_mode, s.rearms, rss));
+    }
     Ok(summary)
 }
 
@@ -249,7 +278,10 @@ impl Score {
     /// if the mode `has_rg`.
     fn new(spec: &RuntimeSpec, opts: &LoopOptions) -> Self {
         let f_range_hz = [spec.rg_f_min_hz, spec.rg_f_max_hz];
-        let rhythm = RhythmStats::new(opts.marked_window_s, spec.policy_dt_s, f_range_hz);
+        let mut rhythm = RhythmStats::new(opts.marked_window_s, spec.policy_dt_s, f_range_hz);
+        if opts.plot.is_some() {
+            rhythm = rhythm.keeping_trace();
+        }
         Score {
             rhythm: spec.mode().has_rg().then_some(rhythm),
             from_s: opts.score_from_s,
@@ -324,13 +356,15 @@ impl Score {
                 .as_ref()
                 .map(RhythmStats::report)
                 .unwrap_or_default(),
-            safe_mode_events: usize::from(s.latched.is_some()),
-            safe_mode: s.latched.into_iter().collect(),
+            safe_mode_events: s.entries.len(),
+            safe_mode: s.entries,
+            rearms: s.rearms,
             imu_frames_dropped: s.safety.imu_frames_dropped,
             frames_missing_or_stale: s.safety.frames_missing_or_stale,
             latency_ms: s.truth_end.as_ref().map(|(_, l)| l * 1e3),
             fell: s.truth_end.map(|_| self.fell),
             log: None,
+            faults: None,
         }
     }
 }
@@ -341,8 +375,9 @@ struct SummaryInputs<'a> {
     start: Option<crate::sim::RobotState>,
     truth_end: Option<(crate::sim::RobotState, f64)>,
     compared: bool,
-    /// The fault that latched the damping state, if one did.
-    latched: Option<SafeModeEvent>,
+    /// Every entry into the damping state, in order.
+    entries: Vec<SafeModeEvent>,
+    rearms: usize,
     safety: &'a Safety,
 }
 
@@ -459,7 +494,9 @@ pub fn run<D: Driver>(
     let mut scratch = ActScratch::default();
     let mut obs_buf = vec![0.0f32; spec.obs_dim()];
     let mut action: Vec<f32> = Vec::new();
-    let mut latched: Option<SafeModeEvent> = None;
+    let mut entries: Vec<SafeModeEvent> = Vec::new();
+    let mut rearms = 0;
+    let fresh_runtime = runtime.clone();
     let mut state = LoopState::Safe;
     let mut score = Score::new(spec, opts);
     let mut notices = Vec::new();
@@ -480,6 +517,19 @@ pub fn run<D: Driver>(
         }
         ran += 1;
         let t = drv.now_s();
+        let rearm_due = opts
+            .rearm_after_s
+            .zip(entries.last())
+            .is_some_and(|(after, last)| state.is_damping() && t - last.t_s >= after);
+        if rearm_due {
+            drv.rearm().map_err(driver_err)?;
+            state = state.next(LoopEvent::Rearm);
+            safety = safety.rearmed();
+            estimation = None;
+            runtime = fresh_runtime.clone();
+            rearms += 1;
+            eprintln!("rhyloc deploy: t = {t:.2} s: re-armed");
+        }
         let command = match &opts.operator {
             Some(live) => live.get(),
             None => command_at(&opts.schedule, t),
@@ -488,7 +538,7 @@ pub fn run<D: Driver>(
         let read = drv.read();
         let mut entered_now = false;
         if let Some(reason) = safety.check(t, read, &mut notices) {
-            entered_now = fault(&mut state, &mut latched, t, reason);
+            entered_now = fault(&mut state, &mut entries, t, reason);
         }
         let truth = drv.ground_truth().map(|g| g.state());
         let Some((f, imu)) = safety.latest() else {
@@ -510,7 +560,7 @@ pub fn run<D: Driver>(
                 sensed: None,
                 truth: truth.as_ref(),
                 notices: &notices,
-                safe_mode_entered: latched.as_ref().filter(|_| entered_now),
+                safe_mode_entered: entries.last().filter(|_| entered_now),
                 state,
             });
             drv.advance(dt).map_err(driver_err)?;
@@ -542,7 +592,7 @@ pub fn run<D: Driver>(
                 pd_commands(runtime.apply(spec, &action), spec)
             } else {
                 let reason = "policy output is not finite".to_string();
-                entered_now |= fault(&mut state, &mut latched, t, reason);
+                entered_now |= fault(&mut state, &mut entries, t, reason);
                 safe_commands(safe_kd)
             }
         } else {
@@ -560,7 +610,7 @@ pub fn run<D: Driver>(
             sensed: Some((&f, &imu, &estimate)),
             truth: truth.as_ref(),
             notices: &notices,
-            safe_mode_entered: latched.as_ref().filter(|_| entered_now),
+            safe_mode_entered: entries.last().filter(|_| entered_now),
             state,
         });
         drv.advance(dt).map_err(driver_err)?;
@@ -580,17 +630,18 @@ pub fn run<D: Driver>(
         start,
         truth_end,
         compared: opts.compare_estimators,
-        latched,
+        entries,
+        rearms,
         safety: &safety,
     }))
 }
 
 /// A fault at `t_s`: the state takes the Fault event. Returns whether this fault is what
-/// latched the damping state, and then records it, with its reason, in `latched`; later
-/// faults change nothing.
+/// latched the damping state, and then records it, with its reason, in `entries`; later
+/// faults while damping change nothing.
 fn fault(
     state: &mut LoopState,
-    latched: &mut Option<SafeModeEvent>,
+    entries: &mut Vec<SafeModeEvent>,
     t_s: f64,
     reason: String,
 ) -> bool {
@@ -599,7 +650,7 @@ fn fault(
     let entered = state.is_damping() && !was_damping;
     if entered {
         eprintln!("rhyloc deploy: t = {t_s:.2} s: safe mode: {reason}");
-        *latched = Some(SafeModeEvent { t_s, reason });
+        entries.push(SafeModeEvent { t_s, reason });
     }
     entered
 }
@@ -688,7 +739,7 @@ impl crate::report::Report for DeploySummary {
             self.safe_mode_events,
             self.safe_mode
                 .first()
-                .map(|e| format!(" (at {:.2} s: {})", e.t_s, e.reason))
+                .map(|e| format!(" (first at {:.2} s: {})", e.t_s, e.reason))
                 .unwrap_or_default(),
             self.fell.map_or("unknown".to_string(), |f| f.to_string())
         );
@@ -698,6 +749,20 @@ impl crate::report::Report for DeploySummary {
         }
         if let (Some(b), Some(w)) = (&r.before_window, &r.in_window) {
             s += &format!("\nbefore the window: {b}\nin the window: {w}");
+        }
+        if let Some(f) = &self.faults {
+            let kinds: Vec<String> = f
+                .by_kind
+                .iter()
+                .map(|k| format!("{} {}/{}", k.kind, k.caught, k.injected))
+                .collect();
+            s += &format!(
+                "\nfaults caught / injected: {}; re-arms {}; resident memory {} kB at the start, {} kB at the end",
+                kinds.join(", "),
+                f.rearms,
+                f.rss_kb.first().map_or(f64::NAN, |r| r[1]),
+                f.rss_kb.last().map_or(f64::NAN, |r| r[1])
+            );
         }
         if let Some(p) = &self.log {
             s += &format!("\nlog: {}", p.display());

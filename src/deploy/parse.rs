@@ -14,12 +14,23 @@ pub struct TimedCommand {
     pub command: [f32; 3],
 }
 
-/// Parses `--fault` values: `imu-drop:P`, `encoder-stuck:JOINT[@T]` (JOINT an index 0–11 or
-/// a name like FR_knee), `latency-spike:MS[@T]` (for 1 s from T, default 5 s).
+/// How long a `--fault nan-frame` lasts (s): one control period.
+pub const NAN_FRAME_S: f64 = 0.01;
+/// How long a `--fault motor-silent` lasts (s).
+pub const MOTOR_SILENT_S: f64 = 1.0;
+
+/// Parses `--fault` values: `imu-drop:P` (the whole run), `encoder-stuck:JOINT[@T]` (JOINT
+/// an index 0–11 or a name like FR_knee; from T, default 3 s, to the end),
+/// `latency-spike:MS[@T]` (for 1 s from T, default 5 s), `nan-frame:JOINT[@T]` (one frame
+/// at T, default 3 s), `motor-silent:JOINT[@T]` (for [`MOTOR_SILENT_S`] from T, default 3 s).
 pub fn parse_fault(s: &str) -> Result<Fault, Error> {
     let bad = |m: String| Error::invalid(format!("fault {s}"), m);
     let (kind, arg) = s.split_once(':').ok_or_else(|| {
-        bad("expected KIND:VALUE (imu-drop:P, encoder-stuck:JOINT, latency-spike:MS)".into())
+        bad(
+            "expected KIND:VALUE (imu-drop:P, encoder-stuck:JOINT, latency-spike:MS, \
+             nan-frame:JOINT, motor-silent:JOINT)"
+                .into(),
+        )
     })?;
     let (value, at) = match arg.split_once('@') {
         Some((v, t)) => match t.parse::<f64>() {
@@ -48,9 +59,13 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
             if !(0.0..=1.0).contains(&p) {
                 return Err(bad(format!("probability must be in [0, 1], got {p}")));
             }
-            Ok(Fault::ImuDrop { probability: p })
+            Ok(Fault::ImuDrop {
+                probability: p,
+                at_s: 0.0,
+                for_s: f64::INFINITY,
+            })
         }
-        "encoder-stuck" => {
+        "encoder-stuck" | "nan-frame" | "motor-silent" => {
             let joint = match value.parse::<usize>() {
                 Ok(j) if j < NUM_JOINTS => j,
                 Ok(j) => return Err(bad(format!("joint index must be 0–11, got {j}"))),
@@ -60,9 +75,23 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
                     ))
                 })?,
             };
-            Ok(Fault::EncoderStuck {
-                joint,
-                at_s: at.unwrap_or(3.0),
+            let at_s = at.unwrap_or(3.0);
+            Ok(match kind {
+                "encoder-stuck" => Fault::EncoderStuck {
+                    joint,
+                    at_s,
+                    for_s: f64::INFINITY,
+                },
+                "nan-frame" => Fault::NanFrame {
+                    joint,
+                    at_s,
+                    for_s: NAN_FRAME_S,
+                },
+                _ => Fault::MotorSilent {
+                    joint,
+                    at_s,
+                    for_s: MOTOR_SILENT_S,
+                },
             })
         }
         "latency-spike" => {
@@ -79,7 +108,7 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
             })
         }
         other => Err(bad(format!(
-            "unknown fault '{other}' (imu-drop, encoder-stuck, latency-spike)"
+            "unknown fault '{other}' (imu-drop, encoder-stuck, latency-spike, nan-frame, motor-silent)"
         ))),
     }
 }

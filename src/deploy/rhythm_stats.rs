@@ -96,7 +96,9 @@ pub struct RhythmStats {
     all: (StrideSums, SpeedSum),
     before: (StrideSums, SpeedSum),
     marked: (StrideSums, SpeedSum),
-    trace: Vec<Sample>,
+    /// Every period's rhythm, for the plot; kept only when asked ([`Self::keeping_trace`]),
+    /// so a long run's memory stays flat.
+    trace: Option<Vec<Sample>>,
 }
 
 /// The rhythm over the run, before the marked window and inside it (all absent for a
@@ -120,8 +122,14 @@ impl RhythmStats {
             all: sums,
             before: sums,
             marked: sums,
-            trace: Vec::new(),
+            trace: None,
         }
+    }
+
+    /// The same, keeping every period's rhythm for [`Self::save_plot`].
+    pub fn keeping_trace(mut self) -> Self {
+        self.trace = Some(Vec::new());
+        self
     }
 
     /// Adds one period at `t_s` with the rhythm after the action, and the true foot
@@ -146,11 +154,13 @@ impl RhythmStats {
                 add(&mut self.marked);
             }
         }
-        self.trace.push(Sample {
-            t_s,
-            freq_hz: rhythm.freq_hz,
-            swing: std::array::from_fn(|l| !rhythm.stance(l)),
-        });
+        if let Some(trace) = self.trace.as_mut() {
+            trace.push(Sample {
+                t_s,
+                freq_hz: rhythm.freq_hz,
+                swing: std::array::from_fn(|l| !rhythm.stance(l)),
+            });
+        }
     }
 
     pub fn report(&self) -> RhythmReport {
@@ -165,9 +175,10 @@ impl RhythmStats {
     /// Draws the trace: each leg's RG frequency over time, and a gait diagram (a bar where
     /// a leg swings), with the marked window's edges.
     pub fn save_plot(&self, path: &Path) -> Result<(), Error> {
+        let trace = self.trace.as_deref().unwrap_or_default();
         let leg_series = |name: &str, y: &dyn Fn(&Sample) -> f64| Series {
             name: name.into(),
-            points: self.trace.iter().map(|s| (s.t_s, y(s))).collect(),
+            points: trace.iter().map(|s| (s.t_s, y(s))).collect(),
             ..Default::default()
         };
         let mut freq: Vec<Series> = (0..NUM_LEGS)
@@ -182,11 +193,7 @@ impl RhythmStats {
             })
             .collect();
         if let Some([a, b]) = self.window_s {
-            let f_top = self
-                .trace
-                .iter()
-                .flat_map(|s| s.freq_hz)
-                .fold(0.0f32, f32::max) as f64;
+            let f_top = trace.iter().flat_map(|s| s.freq_hz).fold(0.0f32, f32::max) as f64;
             freq.push(window_edges(a, b, 0.0, f_top));
             gait.push(window_edges(a, b, 0.0, NUM_LEGS as f64));
         }

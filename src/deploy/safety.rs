@@ -58,6 +58,15 @@ impl Safety {
         }
     }
 
+    /// A fresh checker for a re-armed loop, keeping this one's counts.
+    pub fn rearmed(&self) -> Self {
+        Safety {
+            imu_frames_dropped: self.imu_frames_dropped,
+            frames_missing_or_stale: self.frames_missing_or_stale,
+            ..Safety::new(self.q_lower, self.q_upper)
+        }
+    }
+
     /// The last good frame and IMU sample, once both exist.
     pub fn latest(&self) -> Option<(SensorFrame, ImuSample)> {
         Some((self.last_frame?, self.last_imu?))

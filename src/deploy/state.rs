@@ -5,7 +5,7 @@
 //! | --- | --- | --- |
 //! | [`LoopState::Safe`] | PD hold of the standing pose q̂ | the first frame and IMU sample (→ running), a fault (→ damping) |
 //! | [`LoopState::Running`] | the policy's PD targets | a fault or a non-finite action (→ damping) |
-//! | [`LoopState::Damping`] | damping only (`kd` of the profile's `safe_mode_kd`) | nothing but the end: latched |
+//! | [`LoopState::Damping`] | damping only (`kd` of the profile's `safe_mode_kd`) | the operator's re-arm (→ safe), else nothing: latched |
 //! | [`LoopState::Stopped`] | none: the loop has returned | — |
 //!
 //! Every state goes to [`LoopState::Stopped`] when the run's duration ends or the operator
@@ -40,6 +40,8 @@ pub enum LoopEvent {
     Fault,
     /// The duration ended, or the operator quit.
     End,
+    /// The operator re-armed the robot after a latched safe mode (`--rearm-after`).
+    Rearm,
 }
 
 impl LoopState {
@@ -49,7 +51,10 @@ impl LoopState {
         use LoopState as S;
         match (self, event) {
             (S::Stopped, _) | (_, E::End) => S::Stopped,
+            (S::Damping, E::Rearm) => S::Safe,
             (S::Damping, _) | (_, E::Fault) => S::Damping,
+            // Only a latched safe mode is re-armed.
+            (s, E::Rearm) => s,
             (S::Safe, E::NotSensed) => S::Safe,
             (S::Safe | S::Running, E::Sensed) => S::Running,
             // Data that was there and is gone without a fault cannot happen: the checker
@@ -74,16 +79,30 @@ mod tests {
     use super::{LoopEvent as E, LoopState as S};
 
     const STATES: [S; 4] = [S::Safe, S::Running, S::Damping, S::Stopped];
-    const EVENTS: [E; 4] = [E::Sensed, E::NotSensed, E::Fault, E::End];
+    const EVENTS: [E; 5] = [E::Sensed, E::NotSensed, E::Fault, E::End, E::Rearm];
+    /// Every event but the operator's re-arm.
+    const AUTOMATIC: [E; 4] = [E::Sensed, E::NotSensed, E::Fault, E::End];
 
     /// The whole transition table, written out by hand from the module's description.
     #[test]
     fn every_transition_of_the_table() {
         let table = [
-            (S::Safe, [S::Running, S::Safe, S::Damping, S::Stopped]),
-            (S::Running, [S::Running, S::Running, S::Damping, S::Stopped]),
-            (S::Damping, [S::Damping, S::Damping, S::Damping, S::Stopped]),
-            (S::Stopped, [S::Stopped, S::Stopped, S::Stopped, S::Stopped]),
+            (
+                S::Safe,
+                [S::Running, S::Safe, S::Damping, S::Stopped, S::Safe],
+            ),
+            (
+                S::Running,
+                [S::Running, S::Running, S::Damping, S::Stopped, S::Running],
+            ),
+            (
+                S::Damping,
+                [S::Damping, S::Damping, S::Damping, S::Stopped, S::Safe],
+            ),
+            (
+                S::Stopped,
+                [S::Stopped, S::Stopped, S::Stopped, S::Stopped, S::Stopped],
+            ),
         ];
         for (from, tos) in table {
             for (event, to) in EVENTS.iter().zip(tos) {
@@ -93,17 +112,18 @@ mod tests {
         }
     }
 
-    /// Once a fault is seen, no sequence of later events gets the policy acting again.
+    /// Once a fault is seen, no sequence of later events but a re-arm gets the policy
+    /// acting again.
     #[test]
-    fn damping_latches_against_any_sequence() {
+    fn damping_latches_against_any_sequence_without_a_rearm() {
         // Every sequence of four events after a fault, from every state.
         for from in STATES {
-            for code in 0..EVENTS.len().pow(4) {
+            for code in 0..AUTOMATIC.len().pow(4) {
                 let mut s = from.next(E::Fault);
                 let mut c = code;
                 for _ in 0..4 {
-                    s = s.next(EVENTS[c % EVENTS.len()]);
-                    c /= EVENTS.len();
+                    s = s.next(AUTOMATIC[c % AUTOMATIC.len()]);
+                    c /= AUTOMATIC.len();
                     assert!(!s.policy_acts(), "{from:?} then fault then ... {s:?}");
                 }
                 assert!(
@@ -112,5 +132,14 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// After a re-arm the loop holds the pose until it senses, then the policy acts.
+    #[test]
+    fn a_rearm_goes_through_the_safe_hold() {
+        let s = S::Running.next(E::Fault).next(E::Rearm);
+        assert_eq!(s, S::Safe);
+        assert!(!s.policy_acts());
+        assert_eq!(s.next(E::Sensed), S::Running);
     }
 }
