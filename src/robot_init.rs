@@ -110,6 +110,10 @@ struct Draft {
     hip_sign: f64,
     knee_sign: f64,
     notes: Vec<String>,
+    /// The foot links found, FR, FL, RR, RL.
+    feet: [String; NUM_LEGS],
+    /// Links whose collision meshes collide as convex hulls.
+    hull_links: Vec<String>,
 }
 
 /// Links of a URDF with a mass but an all-zero inertia, and links whose inertia breaks
@@ -122,10 +126,7 @@ fn inertia_problems(path: &Path) -> Result<(Vec<String>, Vec<String>), Error> {
     })?;
     let (mut zero, mut broken) = (Vec::new(), Vec::new());
     for link in &robot.links {
-        let i = &link.inertial.inertia;
-        let m = nalgebra::Matrix3::new(
-            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-        );
+        let m = urdf::inertia_matrix(&link.inertial.inertia);
         if link.inertial.mass.value > 0.0 {
             if m == nalgebra::Matrix3::zeros() {
                 zero.push(link.name.clone());
@@ -271,6 +272,8 @@ pub fn init(
         hip_sign,
         knee_sign,
         notes: Vec::new(),
+        feet: model.legs.clone().map(|l| l.foot.link),
+        hull_links: hull_links(&model),
     };
     if !guess.forward_from_names {
         draft.notes.push(format!(
@@ -307,6 +310,20 @@ pub fn init(
         speed_limit_from: if speed_urdf { "urdf" } else { "provisional" },
         check,
     })
+}
+
+/// The links (trunk and leg bodies, merged links by their body) with a mesh collider.
+fn hull_links(model: &RobotModel) -> Vec<String> {
+    let bodies =
+        std::iter::once(&model.trunk).chain(model.legs.iter().flat_map(|l| l.bodies.iter()));
+    bodies
+        .filter(|b| {
+            b.colliders
+                .iter()
+                .any(|c| matches!(c.shape, robot::Shape::ConvexHull { .. }))
+        })
+        .map(|b| b.link.clone())
+        .collect()
 }
 
 /// The four legs at their own corners of the turned trunk (front x > 0, right y < 0).
@@ -477,6 +494,20 @@ fn profile_toml(d: &Draft) -> String {
         t.push("# PROVISIONAL: the URDF's joint is continuous; a range around the pose.".into());
         t.push(format!("lower_rad = {:?}", l.lower_rad));
         t.push(format!("upper_rad = {:?}", l.upper_rad));
+    }
+    t.push(String::new());
+    t.push("[feet]".into());
+    t.push("# Detected: the sphere farthest down each shank.".into());
+    t.push(format!("links = {:?}", d.feet));
+    if !d.hull_links.is_empty() {
+        t.push(String::new());
+        t.push("[collision]".into());
+        t.push(format!(
+            "# These links' meshes collide as their convex hulls: {}.",
+            d.hull_links.join(", ")
+        ));
+        t.push("# Name a concave one here to split it into convex parts.".into());
+        t.push("decompose = []".into());
     }
     t.push(String::new());
     t.push("[gait]".into());

@@ -200,7 +200,8 @@ fn sorted_moments(i: &Matrix3<f64>) -> [f64; 3] {
     [ev[0], ev[1], ev[2]]
 }
 
-fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
+/// A URDF `<inertia>` as a symmetric matrix (kg·m²).
+pub fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
     Matrix3::new(
         i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
     )
