@@ -1974,7 +1974,10 @@ fn train_without_a_config_runs_the_bundled_recipe() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("training the bundled recipe (configs/recipe.toml)"), "{err}");
+    assert!(
+        err.contains("training the bundled recipe (configs/recipe.toml)"),
+        "{err}"
+    );
     let from_file = d.join("from_file");
     let mut args = vec!["train", "--config", "configs/recipe.toml"];
     args.extend(one);
