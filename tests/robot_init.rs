@@ -47,12 +47,23 @@ struct Changes {
     continuous_knees: bool,
     /// The thighs' inertia tensors all zero (mass and centre of mass kept).
     zero_thigh_inertia: bool,
+    /// The FR leg written last, after RL.
+    fr_last: bool,
 }
 
 const LEGS: [&str; 4] = ["FR", "FL", "RR", "RL"];
 
 fn a1_variant(dir: &Path, c: Changes) -> PathBuf {
     let mut t = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
+    if c.fr_last {
+        let (a, b) = (
+            t.find("<!-- FR leg -->").unwrap(),
+            t.find("<!-- FL leg -->").unwrap(),
+        );
+        let fr: String = t.drain(a..b).collect();
+        let end = t.find("</robot>").unwrap();
+        t.insert_str(end, &fr);
+    }
     if c.turn_base {
         // The trunk in the base frame: trunk x (forward) along base z, y (left) along x,
         // z (up) along y.
@@ -197,6 +208,18 @@ fn a_turned_base_and_reversed_joints_are_detected_and_give_the_bundled_robot() {
     let got = robot::load(Some(&profile), None).unwrap();
     let bundled = robot::load(Some(&asset("assets/robots/a1_class.toml")), None).unwrap();
     same_robot(&got, &bundled, 1e-9);
+    // The legs in another order in the file: the same robot, legs by their corners.
+    let dr = scratch("init_fr_last");
+    let reordered = a1_variant(
+        &dr,
+        Changes {
+            turn_base: true,
+            fr_last: true,
+            ..Changes::default()
+        },
+    );
+    let (p_re, r_re) = init(&reordered, &dr, "reordered");
+    same_robot(&robot::load(Some(&p_re), None).unwrap(), &bundled, 1e-9);
     // The same pose as init finds on the bundled URDF itself.
     let d0 = scratch("init_a1_plain");
     let (_, r0) = init(&asset("assets/a1_class.urdf"), &d0, "plain");
@@ -216,6 +239,7 @@ fn a_turned_base_and_reversed_joints_are_detected_and_give_the_bundled_robot() {
         pose(&r),
         pose(&r0)
     );
+    assert!(close(&pose(&r_re), &pose(&r0), 1e-4), "{:?}", pose(&r_re));
     // Each foot under its hip, the knee bent backwards (a negative calf angle on the A1).
     let q = pose(&r0);
     for l in 0..4 {

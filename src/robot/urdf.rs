@@ -44,8 +44,8 @@ pub struct Options {
     /// Leg joints turned about their URDF axis negated ([`RobotProfile::reversed_joints`]).
     pub reversed_joints: Vec<String>,
     /// A first look at an unknown URDF (`rhyloc robot init`): a continuous joint without
-    /// limits gets [−π, π], a body may have a singular inertia, and the legs keep the
-    /// URDF's order instead of being placed at their corners.
+    /// limits gets [−π, π], a body may have a singular inertia, and legs that are not one
+    /// per corner keep the URDF's order.
     pub survey: bool,
 }
 
@@ -788,28 +788,12 @@ impl<'a> Builder<'a> {
                 trunk.exits.len()
             )));
         }
-        let mut slots: [Option<Leg>; NUM_LEGS] = Default::default();
-        for (i, (abad, pose)) in trunk.exits.iter().enumerate() {
-            let leg = self.leg(abad, pose)?;
-            let [x, y, _] = leg.joints[0].origin.xyz_m;
-            let slot = match (x > 0.0, y < 0.0) {
-                _ if self.opts.survey => i,
-                (true, true) => 0,
-                (true, false) => 1,
-                (false, true) => 2,
-                (false, false) => 3,
-            };
-            if slots[slot].is_some() {
-                return Err(self.err(format!(
-                    "two legs at the {} corner (joint '{}' at x = {x}, y = {y}); expected one leg \
-                     per corner, front x > 0, right y < 0",
-                    super::layout::LEG_NAMES[slot],
-                    abad.name
-                )));
-            }
-            slots[slot] = Some(leg);
-        }
-        let legs = slots.map(|l| l.expect("four exits fill four distinct slots"));
+        let legs: Vec<Leg> = trunk
+            .exits
+            .iter()
+            .map(|(abad, pose)| self.leg(abad, pose))
+            .collect::<Result<_, _>>()?;
+        let legs = self.at_corners(legs)?;
         if trunk.mass.mass <= 0.0 {
             return Err(self.err(format!("trunk link '{root}' has no mass")));
         }
@@ -824,6 +808,35 @@ impl<'a> Builder<'a> {
             legs,
             profile: Arc::new(RobotProfile::bundled()),
         })
+    }
+
+    /// The legs at their corners of the trunk frame (front x > 0, right y < 0), in
+    /// [`super::layout::LEG_NAMES`] order; a survey whose legs are not one per corner
+    /// keeps them in the URDF's order.
+    fn at_corners(&self, legs: Vec<Leg>) -> Result<[Leg; NUM_LEGS], Error> {
+        let mut slots: [Option<Leg>; NUM_LEGS] = Default::default();
+        for leg in &legs {
+            let [x, y, _] = leg.joints[0].origin.xyz_m;
+            let slot = match (x > 0.0, y < 0.0) {
+                (true, true) => 0,
+                (true, false) => 1,
+                (false, true) => 2,
+                (false, false) => 3,
+            };
+            if slots[slot].is_some() {
+                if self.opts.survey {
+                    return Ok(legs.try_into().expect("four legs"));
+                }
+                return Err(self.err(format!(
+                    "two legs at the {} corner (joint '{}' at x = {x}, y = {y}); expected one leg \
+                     per corner, front x > 0, right y < 0",
+                    super::layout::LEG_NAMES[slot],
+                    leg.joints[0].name
+                )));
+            }
+            slots[slot] = Some(leg.clone());
+        }
+        Ok(slots.map(|l| l.expect("four legs fill four distinct slots")))
     }
 
     fn leg(&self, abad: &'a urdf_rs::Joint, pose: &Isometry3<f64>) -> Result<Leg, Error> {
