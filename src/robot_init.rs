@@ -118,12 +118,7 @@ struct Draft {
 
 /// Links of a URDF with a mass but an all-zero inertia, and links whose inertia breaks
 /// the triangle inequality.
-fn inertia_problems(path: &Path) -> Result<(Vec<String>, Vec<String>), Error> {
-    let text = crate::files::read_text(path, "cannot read URDF")?;
-    let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::Urdf {
-        file: path.display().to_string(),
-        msg: format!("not a valid URDF: {e}"),
-    })?;
+fn inertia_problems(robot: &urdf_rs::Robot) -> (Vec<String>, Vec<String>) {
     let (mut zero, mut broken) = (Vec::new(), Vec::new());
     for link in &robot.links {
         let m = urdf::inertia_matrix(&link.inertial.inertia);
@@ -135,7 +130,7 @@ fn inertia_problems(path: &Path) -> Result<(Vec<String>, Vec<String>), Error> {
             }
         }
     }
-    Ok((zero, broken))
+    (zero, broken)
 }
 
 /// `target` relative to folder `from`, both made absolute; `target` as given if they share
@@ -179,12 +174,6 @@ fn profile_name(out: &Path) -> String {
     }
 }
 
-/// Whether a URDF limit (`v` of joint 0..12) is one positive value per role on all four
-/// legs, as the profile takes it when it gives none ([`RobotProfile::limits`]).
-fn urdf_limit_usable(v: impl Fn(usize) -> f64) -> bool {
-    (0..NUM_JOINTS).all(|j| v(j) == v(j % JOINTS_PER_LEG) && v(j) > 0.0 && v(j).is_finite())
-}
-
 /// The knee's torque holding a quarter of the robot's weight at pose `q` (N·m): the
 /// weight share times the largest horizontal knee–foot distance.
 fn stance_torque_nm(model: &RobotModel, q: &[f64; NUM_JOINTS]) -> f64 {
@@ -209,7 +198,10 @@ pub fn init(
     out: &Path,
     sim_config: &dyn Fn(&RobotModel) -> Result<SimConfig, Error>,
 ) -> Result<InitReport, Error> {
-    let (zero, broken) = inertia_problems(urdf_path)?;
+    let text = crate::files::read_text(urdf_path, "cannot read URDF")?;
+    let file = urdf_path.display().to_string();
+    let raw = urdf::read_raw(&text, &file)?;
+    let (zero, broken) = inertia_problems(&raw);
     let mut opts = Options {
         dir: Some(urdf_path.parent().unwrap_or(Path::new(".")).to_path_buf()),
         inertia_from_collision: !zero.is_empty(),
@@ -217,17 +209,13 @@ pub fn init(
         survey: true,
         ..Options::default()
     };
-    let guess = detect::base_axes(&urdf::load_with(urdf_path, &opts)?)?;
+    let guess = detect::base_axes(&urdf::parse_with(&text, &file, &opts)?)?;
     opts.base = (guess.axes != BaseAxes::STANDARD).then_some(guess.axes);
-    let turned = urdf::load_with(urdf_path, &opts)?;
+    let turned = urdf::parse_with(&text, &file, &opts)?;
     check_corners(&turned)?;
     opts.reversed_joints = detect::reversed_joints(&turned)?;
-    let model = urdf::load_with(urdf_path, &opts)?;
+    let model = urdf::parse_with(&text, &file, &opts)?;
     let pose = detect::stance(&model, STAND_REACH_FRACTION)?.map(round4);
-    let raw = urdf_rs::read_file(urdf_path).map_err(|e| Error::Urdf {
-        file: urdf_path.display().to_string(),
-        msg: format!("not a valid URDF: {e}"),
-    })?;
     let continuous: Vec<String> = (0..NUM_JOINTS)
         .map(|j| model.joint(j).name.clone())
         .filter(|n| {
@@ -250,8 +238,8 @@ pub fn init(
             );
         }
     }
-    let torque_urdf = urdf_limit_usable(|j| model.joint(j).effort_nm);
-    let speed_urdf = urdf_limit_usable(|j| model.joint(j).velocity_rad_s);
+    let torque_urdf = robot::urdf_per_role(&|j| model.joint(j).effort_nm).is_some();
+    let speed_urdf = robot::urdf_per_role(&|j| model.joint(j).velocity_rad_s).is_some();
     let stance = stance_torque_nm(&model, &pose);
     let kp0 = (stance / STAND_SAG_RAD).max(MIN_KP).round();
     let (hip_sign, knee_sign) = detect::swing_signs(&model, &pose);
@@ -282,8 +270,7 @@ pub fn init(
             guess.axes.forward.name()
         ));
     }
-    let (check, trot, doublings) = settle(&mut draft, &model, out, urdf_path, sim_config)?;
-    let loaded = robot::load(Some(out), None)?;
+    let (loaded, check, trot, doublings) = settle(&mut draft, &model, out, urdf_path, sim_config)?;
     Ok(InitReport {
         urdf: urdf_path.display().to_string(),
         profile: out.display().to_string(),
@@ -347,15 +334,15 @@ fn check_corners(model: &RobotModel) -> Result<(), Error> {
 }
 
 /// Writes the draft, stands the robot 10 s and trots it, and doubles the gains until it
-/// stands and the trot does not fall (at most [`MAX_GAIN_DOUBLINGS`] times); the last
-/// check, trot and the doublings made.
+/// stands and the trot does not fall (at most [`MAX_GAIN_DOUBLINGS`] times); the robot the
+/// written profile loads, its last check and trot, and the doublings made.
 fn settle(
     draft: &mut Draft,
     model: &RobotModel,
     out: &Path,
     urdf_path: &Path,
     sim_config: &dyn Fn(&RobotModel) -> Result<SimConfig, Error>,
-) -> Result<(RobotCheck, scenario::Report, usize), Error> {
+) -> Result<(RobotModel, RobotCheck, scenario::Report, usize), Error> {
     let mut doublings = 0;
     loop {
         // The standing height the written pose gives on this URDF (the profile's check).
@@ -387,7 +374,7 @@ fn settle(
             },
         )?;
         if (check.stands && !trot.fell) || doublings == MAX_GAIN_DOUBLINGS {
-            return Ok((check, trot, doublings));
+            return Ok((loaded, check, trot, doublings));
         }
         doublings += 1;
         draft.kp *= 2.0;

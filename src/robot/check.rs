@@ -7,6 +7,15 @@ use super::profile::{BASE_HEIGHT_TOL_M, RobotProfile};
 use crate::error::Error;
 use crate::per_role::PerRole;
 
+/// A URDF limit (`v` of joint 0..12) per role (ab/ad, hip, knee) when it is one positive,
+/// finite value per role on all four legs, as a profile that gives none takes it.
+pub fn urdf_per_role(v: &dyn Fn(usize) -> f64) -> Option<[f64; JOINTS_PER_LEG]> {
+    let roles: [f64; JOINTS_PER_LEG] = std::array::from_fn(v);
+    (0..NUM_JOINTS)
+        .all(|j| v(j) == roles[j % JOINTS_PER_LEG] && v(j) > 0.0 && v(j).is_finite())
+        .then_some(roles)
+}
+
 impl RobotProfile {
     /// Peak torque and no-load speed per role: the profile's, or the URDF's when the four
     /// legs agree on each role. `file` names the profile in messages.
@@ -16,16 +25,11 @@ impl RobotProfile {
         file: &str,
     ) -> Result<(PerRole<f64>, PerRole<f64>), Error> {
         let from_urdf = |what: &str, key: &str, v: &dyn Fn(usize) -> f64| {
-            let vals: Vec<f64> = (0..NUM_JOINTS).map(v).collect();
-            let roles: [f64; JOINTS_PER_LEG] = std::array::from_fn(|r| vals[r]);
-            let usable = (0..NUM_JOINTS).all(|j| {
-                vals[j] == roles[j % JOINTS_PER_LEG] && vals[j] > 0.0 && vals[j].is_finite()
-            });
-            if usable {
+            if let Some(roles) = urdf_per_role(v) {
                 Ok(PerRole::from_values(roles))
             } else {
                 let per: Vec<String> = (0..NUM_JOINTS)
-                    .map(|j| format!("{} {}", model.joint(j).name, vals[j]))
+                    .map(|j| format!("{} {}", model.joint(j).name, v(j)))
                     .collect();
                 Err(Error::Config {
                     file: file.into(),

@@ -26,6 +26,7 @@ pub use model::{
 pub use profile::{CollisionSpec, RobotProfile};
 
 pub use bundled::{BUNDLED_URDF, BUNDLED_URDF_NAME};
+pub use check::urdf_per_role;
 
 /// The bundled robot.
 pub fn bundled() -> Result<RobotModel, crate::Error> {

@@ -90,13 +90,18 @@ pub fn parse(text: &str, file: &str) -> Result<RobotModel, Error> {
 
 /// Parses URDF text with a profile's additions.
 pub fn parse_with(text: &str, file: &str, opts: &Options) -> Result<RobotModel, Error> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
-        file: file.into(),
-        msg: format!("not a valid URDF: {e}"),
-    })?;
+    let robot = read_raw(text, file)?;
     let mut model = Builder::new(&robot, file, opts).build()?;
     model.urdf_sha256 = sha256_hex(text.as_bytes());
     Ok(model)
+}
+
+/// URDF text as urdf-rs reads it, before any check; `file` names it in messages.
+pub fn read_raw(text: &str, file: &str) -> Result<urdf_rs::Robot, Error> {
+    urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
+        file: file.into(),
+        msg: format!("not a valid URDF: {e}"),
+    })
 }
 
 /// SHA-256 of `bytes` as lowercase hex (what `sha256sum` prints).
