@@ -409,9 +409,7 @@ impl Driver for MockDriver {
         }) {
             return Err(DriverFault("motor command is not finite".into()));
         }
-        let silent: Vec<usize> = (0..NUM_JOINTS)
-            .filter(|&j| self.motor_silent(j, self.now_s()))
-            .collect();
+        let now = self.now_s();
         let mut gains = cmd.map(|c| MotorGains {
             q_des: c.q_des,
             qd_des: c.qd_des,
@@ -419,14 +417,11 @@ impl Driver for MockDriver {
             kd: c.kd,
             tau_ff: c.tau_ff,
         });
-        for j in silent {
-            // A motor that does not answer takes no command: no torque.
-            gains[j] = MotorGains {
-                kp: 0.0,
-                kd: 0.0,
-                tau_ff: 0.0,
-                ..gains[j]
-            };
+        for (j, g) in gains.iter_mut().enumerate() {
+            if self.motor_silent(j, now) {
+                // A motor that does not answer takes no command: no torque.
+                (g.kp, g.kd, g.tau_ff) = (0.0, 0.0, 0.0);
+            }
         }
         self.sim.set_motor_commands(&gains);
         Ok(())

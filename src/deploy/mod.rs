@@ -204,7 +204,10 @@ pub fn simulate(
     if let Some(url) = log.as_ref().and_then(McapLog::live_url) {
         eprintln!("rhyloc deploy: live on {url} (Foxglove: Open connection)");
     }
+    // Resident memory for the fault report, every `soak::RSS_EVERY_S` of a run with faults.
+    let sample_rss = !world.faults.is_empty();
     let mut rss: Vec<[f64; 2]> = soak::rss_kb()
+        .filter(|_| sample_rss)
         .map(|kb| [0.0, kb as f64])
         .into_iter()
         .collect();
@@ -213,7 +216,8 @@ pub fn simulate(
             log::write_period(l, p);
         }
         let next = rss.last().map_or(0.0, |r| r[0]) + soak::RSS_EVERY_S;
-        if p.t_s >= next
+        if sample_rss
+            && p.t_s >= next
             && let Some(kb) = soak::rss_kb()
         {
             rss.push([p.t_s, kb as f64]);

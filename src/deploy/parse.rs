@@ -108,7 +108,8 @@ pub fn parse_fault(s: &str) -> Result<Fault, Error> {
             })
         }
         other => Err(bad(format!(
-            "unknown fault '{other}' (imu-drop, encoder-stuck, latency-spike, nan-frame, motor-silent)"
+            "unknown fault '{other}' ({})",
+            super::mock::FAULT_KINDS.join(", ")
         ))),
     }
 }
