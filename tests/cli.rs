@@ -1233,6 +1233,22 @@ fn deploy_refuses_bad_input_in_one_line() {
         "--duration: must be in [0.1, 3600] s, got 0",
     );
     fails_with(
+        &["deploy", "--sim", "--random-faults", "7"],
+        "--random-faults: must be in [0.01, 6] per minute, got 7",
+    );
+    fails_with(
+        &["deploy", "--sim", "--rearm-after", "0"],
+        "--rearm-after: must be in [0.1, 60] s, got 0",
+    );
+    fails_with(
+        &["deploy", "--sim", "--fault", "nan-frame:99"],
+        "--fault nan-frame:99: joint index must be 0–11, got 99",
+    );
+    fails_with(
+        &["deploy", "--sim", "--fault", "motor-silent:XX_knee"],
+        "unknown joint 'XX_knee'",
+    );
+    fails_with(
         &["deploy", "--sim", "--command", "1,0"],
         "--command 1,0: expected three numbers",
     );

@@ -343,3 +343,42 @@ fn init_on_the_bundled_mini_cheetah_stands_it_and_robot_check_agrees() {
         "{again}"
     );
 }
+
+/// Bad input to `robot init` ends in one line naming the file: a missing or malformed
+/// URDF, a URDF that is not a quadruped of 3-joint legs, an output folder that does not exist.
+#[test]
+fn robot_init_refuses_bad_input_in_one_line() {
+    let d = scratch("init_bad");
+    let out = d.join("p.toml");
+    let out = out.to_str().unwrap();
+    let e = fails(&["robot", "init", "no/such.urdf", "--out", out]);
+    assert!(e.contains("no/such.urdf: cannot read URDF"), "{e}");
+    let garbage = d.join("garbage.urdf");
+    std::fs::write(&garbage, "not xml").unwrap();
+    let e = fails(&["robot", "init", garbage.to_str().unwrap(), "--out", out]);
+    assert!(e.contains("garbage.urdf: not a valid URDF"), "{e}");
+    let text = std::fs::read_to_string(asset("assets/a1_class.urdf")).unwrap();
+    let three = d.join("three.urdf");
+    let t = in_joint(&text, "RL_hip_joint", "type=\"revolute\"", "type=\"fixed\"");
+    std::fs::write(&three, t).unwrap();
+    let e = fails(&["robot", "init", three.to_str().unwrap(), "--out", out]);
+    assert!(
+        e.contains("three.urdf") && e.contains("expected 3 (ab/ad, hip, knee)"),
+        "{e}"
+    );
+    let nowhere = d.join("no/dir/p.toml");
+    let a1 = asset("assets/a1_class.urdf");
+    let e = fails(&[
+        "robot",
+        "init",
+        a1.to_str().unwrap(),
+        "--out",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("no/dir/p.toml") && e.contains("cannot create"),
+        "{e}"
+    );
+    // No profile is left behind by a refused init.
+    assert!(!d.join("p.toml").exists());
+}
